@@ -15,7 +15,10 @@ nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader | 
 [ -d /tmp/mt/mtlevy ] || python3 -m pip install -q --no-index --no-deps --target /tmp/mt .bench/mtlevy-*.whl
 [ -d /tmp/mwsite/mujoco ] || [ ! -d .benchmw ] || python3 -m pip install -q --no-index --no-deps --target /tmp/mwsite .benchmw/*.whl
 if [ -d .gpu/gpu ]; then eval "$(bash .gpu/gpu/install .gpu | tail -1)"; fi
-export PYTHONPATH=/tmp/mt${PYTHONPATH:+:$PYTHONPATH}
+# The wheel brings the compiled core; the Python package comes from this tree, so a fix between calls
+# needs no new wheel (only a change to the Rust core does).
+cp /tmp/mt/mtlevy/_core*.so py/mtlevy/
+export PYTHONPATH=$PWD/py${PYTHONPATH:+:$PYTHONPATH}
 # Meta-World's own envs need their pinned mujoco 3.3.0: an interpreter that sees it first.
 printf '#!/bin/sh\nPYTHONPATH=/tmp/mwsite:%s MUJOCO_GL=egl exec python3 "$@"\n' "$PYTHONPATH" > /tmp/mwpy; chmod +x /tmp/mwpy
 for stage in "$@"; do

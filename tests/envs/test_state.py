@@ -95,3 +95,23 @@ def test_state_of_another_layout_fails_clearly(saved):
     b = MT10(**{**KW, "envs_per_task": {"reach-v3": 1, "push-v3": 2}})
     with pytest.raises(ValueError, match="'task'"):
         b.load_state_dict(sd)
+
+
+def test_graph_warm_up_leaves_the_worlds_as_the_caller_left_them(saved, monkeypatch):
+    """On CUDA the first step runs once uncaptured (to compile) before the capture, then puts the
+    worlds back. Run that path on Warp CPU, with a capture that fails: the step must equal a plain one."""
+    _, sd, rng = saved
+    plain, warmed = MT10(**KW), MT10(**KW)
+    plain.load_state_dict(sd)
+    warmed.load_state_dict(sd)
+    warmed._use_graph = True
+
+    def no_capture():
+        warmed._use_graph = False  # as a failed capture leaves it: eager from now on
+        return None
+
+    monkeypatch.setattr(warmed, "_capture", no_capture)
+    for i, act in enumerate(_actions(rng, plain.num_envs, 5)):
+        op, ow = _step(plain, act), _step(warmed, act)
+        for k in op:
+            np.testing.assert_array_equal(op[k], ow[k], err_msg=f"step {i}: {k}")

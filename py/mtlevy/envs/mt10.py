@@ -209,8 +209,6 @@ class MT10:
                     self._groups.append(self._make_group(mjw, k, lo, c, nconmax, njmax))
                     lo += c
         self._needs_reset = True
-        self._last_variation = None
-        self._loaded = None  # a state loaded before the CUDA graph exists: restored after capture
 
     # ------------------------------------------------------------------ construction
     @staticmethod
@@ -458,8 +456,6 @@ class MT10:
             for g in self._groups:
                 self._reset_group(g, self._v(self._all_done, g), self._v(forced, g))
             self._needs_reset = False
-            self._last_variation = None if variation is None else np.asarray(variation)
-            self._loaded = None
             return self._jax(self._obs)
 
     def step(self, act):
@@ -469,15 +465,12 @@ class MT10:
         with wp.ScopedDevice(self.device):
             self._load_actions(act)
             if self._use_graph and self._graph is None:
-                self._device_step()  # compile and load every kernel outside the capture
+                # a warm-up step compiles and loads every kernel outside the capture; it advances
+                # the worlds, so they are put back exactly as the caller left them
+                saved = self.state_dict()
+                self._device_step()
                 self._graph = self._capture()
-                # the warm-up step above advanced the worlds: put them back as the caller had them
-                if self._loaded is not None:
-                    self._put_state(self._loaded)
-                else:
-                    self.reset(self._last_variation)
-                self._loaded = None
-                self._load_actions(act)
+                self._put_state(saved)
             if self._graph is not None:
                 wp.capture_launch(self._graph)
             else:
@@ -572,8 +565,6 @@ class MT10:
             state[k] = np.ascontiguousarray(v, dtype=r.dtype)
         state["needs_reset"] = bool(d["needs_reset"])
         self._put_state(state)
-        # before the CUDA graph is captured, the first step's warm-up would overwrite the state
-        self._loaded = state if self._use_graph and self._graph is None else None
 
     def _put_state(self, state: dict[str, np.ndarray]) -> None:
         """Write a validated state into the env's arrays in place (a captured graph keeps them)."""
