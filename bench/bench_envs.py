@@ -144,7 +144,7 @@ def mw_worker(spec: dict) -> dict:
 
         return thunk
 
-    out = {"note": note, "cpus": os.cpu_count(), "runs": []}
+    print(json.dumps({"note": note, "cpus": os.cpu_count()}), flush=True)
     for run in spec["runs"]:
         names = run["tasks"]
         n = run["num_envs"]
@@ -162,16 +162,18 @@ def mw_worker(spec: dict) -> dict:
                 envs.step(acts[i % 8])
             dt = time.perf_counter() - t0
             envs.close()
-            out["runs"].append(dict(run, seconds=dt, env_steps_per_s=n * run["steps"] / dt,
-                                    step_latency_ms=1e3 * dt / run["steps"]))  # fmt: skip
+            row = dict(run, seconds=dt, env_steps_per_s=n * run["steps"] / dt,
+                       step_latency_ms=1e3 * dt / run["steps"])  # fmt: skip
         except Exception as e:  # report, keep going
-            out["runs"].append(dict(run, error=f"{type(e).__name__}: {e}"))
+            row = dict(run, error=f"{type(e).__name__}: {e}")
+        print(json.dumps({"run": row}), flush=True)  # one line per run: a timeout keeps the finished ones
     _ = metaworld
-    return out
 
 
-def bench_metaworld(python: str, runs: list[dict], timeout: int) -> dict:
+def bench_metaworld(python: str, runs: list[dict], timeout: float) -> dict:
+    """The worker's results; on a timeout or crash, the runs it finished, and why it stopped."""
     spec = json.dumps({"runs": runs})
+    error = None
     try:
         res = subprocess.run(
             [python, os.path.abspath(__file__), "--mw-worker", spec],
@@ -179,12 +181,19 @@ def bench_metaworld(python: str, runs: list[dict], timeout: int) -> dict:
             text=True,
             timeout=timeout,
         )
-    except subprocess.TimeoutExpired:
-        return {"error": f"Meta-World worker timed out after {timeout}s"}
-    lines = [ln for ln in res.stdout.splitlines() if ln.startswith("{")]
-    if res.returncode != 0 or not lines:
-        return {"error": f"Meta-World worker failed ({res.returncode}): {res.stderr[-2000:]}"}
-    return json.loads(lines[-1])
+        stdout = res.stdout
+        if res.returncode != 0:
+            error = f"Meta-World worker failed ({res.returncode}): {res.stderr[-2000:]}"
+    except subprocess.TimeoutExpired as e:
+        stdout = e.stdout.decode() if isinstance(e.stdout, bytes) else (e.stdout or "")
+        error = f"Meta-World worker timed out after {timeout:.0f}s"
+    rows = [json.loads(ln) for ln in stdout.splitlines() if ln.startswith("{")]
+    if not rows:
+        return {"error": error or "Meta-World worker printed nothing"}
+    out = dict(rows[0], runs=[r["run"] for r in rows[1:]])
+    if error:
+        out["stopped"] = error
+    return out
 
 
 # ---------------------------------------------------------------------------- driver
@@ -194,7 +203,7 @@ def _save(report: dict, path: str) -> None:
         json.dump(report, f, indent=1)
 
 
-def _run_metaworld(args, report: dict) -> None:
+def _run_metaworld(args, report: dict, timeout: float) -> None:
     py = args.mw_python or (
         os.path.join(ROOT, ".mwref", "bin", "python")
         if os.path.exists(os.path.join(ROOT, ".mwref", "bin", "python"))
@@ -211,12 +220,12 @@ def _run_metaworld(args, report: dict) -> None:
     for name in MT10_NAMES:
         runs.append({"tasks": [name], "num_envs": 1, "strategy": "sync", "steps": mw_steps})
     print(f"== Meta-World CPU envs (gymnasium vector env) via {py}", flush=True)
-    mw = bench_metaworld(py, runs, timeout=600)
+    mw = bench_metaworld(py, runs, timeout)
     report["metaworld"] = mw
     if "error" in mw:
         print("  " + mw["error"][:1000])
         return
-    print(f"  {mw['note']}, {mw['cpus']} CPUs")
+    print(f"  {mw['note']}, {mw['cpus']} CPUs" + (f" ({mw['stopped']})" if "stopped" in mw else ""))
     for r in mw["runs"]:
         label = "MT10" if len(r["tasks"]) == 10 else r["tasks"][0]
         val = (
@@ -255,7 +264,8 @@ def main() -> None:
     ap.add_argument("--sizes", type=int, nargs="*", help="envs per task for the MT10 sweep")
     ap.add_argument("--task-sizes", type=int, nargs="*", help="envs for the per-task sweep")
     ap.add_argument("--steps", type=int, default=None)
-    ap.add_argument("--budget-s", type=float, default=380.0, help="skip what would start after this")
+    ap.add_argument("--budget-s", type=float, default=300.0, help="skip port sizes starting after this")
+    ap.add_argument("--total-s", type=float, default=540.0, help="Meta-World gets the time left of this")
     ap.add_argument("--mw-python", default=None)
     ap.add_argument("--mw-max-envs", type=int, default=None, help="largest Meta-World vector env")
     ap.add_argument("--no-metaworld", action="store_true")
@@ -315,10 +325,6 @@ def main() -> None:
               f"{r['build_s']:>8.1f} {r['warmup_s']:>9.1f}  {r['step_mode']}", flush=True)  # fmt: skip
         _save(report, args.out)
 
-    if not args.no_metaworld:
-        _run_metaworld(args, report)
-        _save(report, args.out)
-
     print("== per task (one scene alone)", flush=True)
     for name in MT10_NAMES:
         report["per_task"][name] = []
@@ -340,6 +346,9 @@ def main() -> None:
                     flush=True,
                 )
             _save(report, args.out)
+    if not args.no_metaworld:  # last, with whatever time is left: the port's numbers come first
+        _run_metaworld(args, report, timeout=max(60.0, args.total_s - (time.perf_counter() - t_start)))
+        _save(report, args.out)
     report["total_s"] = time.perf_counter() - t_start
     _save(report, args.out)
     print(f"report: {args.out} ({report['total_s']:.0f}s)")

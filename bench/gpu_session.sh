@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Every GPU measurement of a session, for the device machine (no network, Python 3.12 with JAX).
-#   bash bench/gpu_session.sh STAGE...     stages: wgpu cpu envs train
+#   bash bench/gpu_session.sh STAGE...     stages: wgpu cpu smoke envs train
 # Carried folders: .gl (Vulkan/EGL loader .debs), .bench (the mtlevy abi3 wheel, bench_wgpu binary,
 # libvulkan.so.1, mw/ = mujoco 3.3.0 + glfw + pyopengl wheels for Meta-World's own envs), and one part
 # .gpu/pK of the staged GPU wheels (warp-lang, mujoco 4, mujoco-warp, metaworld) per call; the call
@@ -27,6 +27,7 @@ for stage in "$@"; do
     wgpu) bash bench/gpu_host.sh 2>&1 | tee "$OUT/wgpu.md"
           MTLEVY_WGPU_ADAPTER=nvidia timeout 240 python3 -m pytest -q -p no:cacheprovider tests/test_wgpu.py 2>&1 | tail -8 | tee "$OUT/pytest_wgpu.txt" ;;
     cpu) python3 bench/bench_decide.py --max-envs 16000000 --threads 1 16 2>&1 | tee "$OUT/cpu.md" ;;
+    smoke) timeout 330 python3 tools/gpu_smoke.py --steps 20 2>&1 | tee "$OUT/smoke.txt" ;;
     envs) timeout 420 python3 bench/bench_envs.py --device cuda --mw-python /tmp/mwpy --out "$OUT/envs.json" 2>&1 | tee "$OUT/envs.md" ;;
     train) timeout 500 python3 bench/bench_train.py --device cuda --json "$OUT/train.json" 2>&1 | tee "$OUT/train.md" ;;
   esac
