@@ -325,11 +325,14 @@ def main() -> None:
               f"{r['build_s']:>8.1f} {r['warmup_s']:>9.1f}  {r['step_mode']}", flush=True)  # fmt: skip
         _save(report, args.out)
 
+    if not args.no_metaworld:  # before the per-task sweep, which the time budget may cut
+        _run_metaworld(args, report, timeout=max(60.0, args.total_s - 60 - (time.perf_counter() - t_start)))
+        _save(report, args.out)
     print("== per task (one scene alone)", flush=True)
     for name in MT10_NAMES:
         report["per_task"][name] = []
         for n in task_sizes:
-            if over_budget():
+            if time.perf_counter() - t_start > args.total_s - 30:
                 report["per_task"][name].append({"num_envs": n, "skipped": "time budget"})
                 print(f"{name:>24} {n:>7} skipped (time budget)")
                 continue
@@ -346,9 +349,6 @@ def main() -> None:
                     flush=True,
                 )
             _save(report, args.out)
-    if not args.no_metaworld:  # last, with whatever time is left: the port's numbers come first
-        _run_metaworld(args, report, timeout=max(60.0, args.total_s - (time.perf_counter() - t_start)))
-        _save(report, args.out)
     report["total_s"] = time.perf_counter() - t_start
     _save(report, args.out)
     print(f"report: {args.out} ({report['total_s']:.0f}s)")
