@@ -115,3 +115,16 @@ def test_graph_warm_up_leaves_the_worlds_as_the_caller_left_them(saved, monkeypa
         op, ow = _step(plain, act), _step(warmed, act)
         for k in op:
             np.testing.assert_array_equal(op[k], ow[k], err_msg=f"step {i}: {k}")
+
+
+def test_world_state_reads_one_world(saved):
+    a = saved[0]
+    sd = a.state_dict()
+    i = 3  # door-open: a scene that places its door per episode
+    w = a.world_state(i)
+    np.testing.assert_array_equal(w["qpos"], sd["door-open-v3.qpos"][0])
+    assert int(w["moved_body"]) >= 0 and w["body_pos"].shape == (3,)
+    assert "moved_body" not in a.world_state(0)  # reach moves no world-fixed body
+    assert a.mj_model(i).nq == w["qpos"].size
+    with pytest.raises(IndexError, match="out of range"):
+        a.world_state(a.num_envs)

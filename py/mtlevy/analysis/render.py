@@ -114,24 +114,6 @@ def _resolve_run_dir(run_dir: Path, method: str | None, seed: int | None):
 # ---------------------------------------------------------------------------------------- rollout
 
 
-def _world_state(env) -> dict:
-    """The MuJoCo state of the env's only world, read from the Warp data (a host copy)."""
-    from mtlevy.envs.types import CST_TARGET
-
-    g = env._groups[0]  # one task group of one world: see MT10._make_group
-    d = g.d
-    out = {
-        "qpos": d.qpos.numpy()[0].copy(),
-        "qvel": d.qvel.numpy()[0].copy(),
-        "mocap_pos": d.mocap_pos.numpy()[0].copy(),
-        "mocap_quat": d.mocap_quat.numpy()[0].copy(),
-        "target": env._cst.numpy()[g.lo, CST_TARGET : CST_TARGET + 3].copy(),
-    }
-    if g.moved_body >= 0:  # placed per world and per episode (a per-world model field)
-        out["body_pos"] = g.m.body_pos.numpy()[0, g.moved_body].copy()
-    return out
-
-
 def rollout(
     run_dir: Path,
     task: str,
@@ -209,7 +191,7 @@ def rollout(
     o = np.asarray(obs)[0]
     rows = {"hand": [o[0:3]], "obj": [o[4:7]], "reward": [0.0], "success": [False], "head": [-1]}
     rows.update(resample=[False], action=[np.full(env.act_dim, np.nan)])
-    sim = [_world_state(env)]
+    sim = [env.world_state(0)]
     reset = np.ones((1, 1), bool)
     for _ in range(steps):
         if explore is None:
@@ -228,12 +210,12 @@ def rollout(
         rows["head"].append(int(h[0]) if mode[0] != exploration.RANDOM else len(MT10_NAMES))
         rows["resample"].append(bool(mode[0] != exploration.HOLD))
         rows["action"].append(np.asarray(prev)[0])
-        sim.append(_world_state(env))
-    g = env._groups[0]
-    states = {k: np.stack([s[k] for s in sim]) for k in sim[0]}
-    states["moved_body"] = np.int64(g.moved_body)
-    states["goal_site"] = np.int64(g.mjm.site("goal").id if "goal" in _site_names(g.mjm) else -1)
-    states["mjb"] = _model_bytes(g.mjm)
+        sim.append(env.world_state(0))
+    mjm = env.mj_model(0)
+    states = {k: np.stack([s[k] for s in sim]) for k in sim[0] if k != "moved_body"}
+    states["moved_body"] = np.int64(sim[0].get("moved_body", -1))
+    states["goal_site"] = np.int64(mjm.site("goal").id if "goal" in _site_names(mjm) else -1)
+    states["mjb"] = _model_bytes(mjm)
     return Rollout(
         task=task.removesuffix("-v3"),
         head_name=head_name.removesuffix("-v3"),

@@ -25,6 +25,7 @@ from .types import (
     ACT_DIM,
     AUX_DIM,
     CST_DIM,
+    CST_TARGET,
     FRAME_DIM,
     FRAME_SKIP,
     HAND_SPACE_HIGH,
@@ -590,3 +591,27 @@ class MT10:
     def variation_vectors(self) -> dict[str, np.ndarray]:
         """Meta-World's 50 rand_vecs per task in use (float64 (50, d))."""
         return {g.spec.name: g.table.vecs for g in self._groups}
+
+    # ------------------------------------------------------------------ analysis
+    def _group_of(self, i: int) -> _Group:
+        if not isinstance(i, int | np.integer) or not 0 <= i < self.num_envs:
+            raise IndexError(f"env index {i!r} is out of range for {self.num_envs} envs")
+        return next(g for g in self._groups if g.lo <= i < g.lo + g.n)
+
+    def mj_model(self, i: int) -> mujoco.MjModel:
+        """The host MjModel of env i's task scene (as uploaded: welds set as Meta-World sets them)."""
+        return self._group_of(i).mjm
+
+    def world_state(self, i: int) -> dict[str, np.ndarray]:
+        """Env i's MuJoCo state, host copies for rendering and analysis: qpos, qvel, mocap_pos,
+        mocap_quat, the goal `target`, and, in scenes that place a world-fixed body per episode,
+        that body's id `moved_body` and position `body_pos`."""
+        g = self._group_of(i)
+        w = i - g.lo
+        with wp.ScopedDevice(self.device):
+            out = {f: getattr(g.d, f).numpy()[w].copy() for f in ("qpos", "qvel", "mocap_pos", "mocap_quat")}
+            out["target"] = self._cst.numpy()[i, CST_TARGET : CST_TARGET + 3].copy()
+            if g.moved_body >= 0:
+                out["moved_body"] = np.int64(g.moved_body)
+                out["body_pos"] = g.m.body_pos.numpy()[w, g.moved_body].copy()
+        return out
