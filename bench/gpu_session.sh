@@ -25,12 +25,12 @@ for stage in "$@"; do
   echo "=== $stage $(date +%T)"
   case $stage in
     wgpu) bash bench/gpu_host.sh 2>&1 | tee "$OUT/wgpu.md"
-          MTLEVY_WGPU_ADAPTER=nvidia timeout 240 python3 -m pytest -q -p no:cacheprovider tests/test_wgpu.py 2>&1 | tail -8 | tee "$OUT/pytest_wgpu.txt" ;;
+          MTLEVY_WGPU_ADAPTER=nvidia timeout 150 python3 -m pytest -q -p no:cacheprovider tests/test_wgpu.py 2>&1 | tail -8 | tee "$OUT/pytest_wgpu.txt" ;;
     cpu) python3 bench/bench_decide.py --max-envs 16000000 --threads 1 16 2>&1 | tee "$OUT/cpu.md" ;;
     smoke) timeout 300 python3 tools/gpu_smoke.py --steps 20 2>&1 | tee "$OUT/smoke.txt" ;;
     envs) s=${ENVS_S:-540}  # the whole env benchmark's seconds: half for the MT10 sweep
           timeout $s python3 bench/bench_envs.py --device cuda --mw-python /tmp/mwpy --out "$OUT/envs.json" \
             --budget-s $((s / 2)) --total-s $((s - 20)) 2>&1 | tee "$OUT/envs.md" ;;
-    train) timeout 500 python3 bench/bench_train.py --device cuda --json "$OUT/train.json" 2>&1 | tee "$OUT/train.md" ;;
+    train) timeout 480 python3 bench/bench_train.py --device cuda --steps 200 --json "$OUT/train.json" 2>&1 | tee "$OUT/train.md" ;;
   esac
 done
