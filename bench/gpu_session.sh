@@ -1,10 +1,15 @@
 #!/usr/bin/env bash
 # Every GPU measurement of a session, for the device machine (no network, Python 3.12 with JAX).
 #   bash bench/gpu_session.sh STAGE...     stages: wgpu cpu smoke envs train
-# Carried folders: .gl (Vulkan/EGL loader .debs), .bench (the mtlevy abi3 wheel, bench_wgpu binary,
-# libvulkan.so.1, mw/ = mujoco 3.3.0 + glfw + pyopengl wheels for Meta-World's own envs), and one part
-# .gpu/pK of the staged GPU wheels (warp-lang, mujoco 4, mujoco-warp, metaworld) per call; the call
-# that completes the set installs them. Results go to $OUT.
+# Carried: .gl (Vulkan/EGL loader .debs), .bench (the mtlevy abi3 wheel, bench_wgpu binary,
+# libvulkan.so.1; only the wheel once the wgpu stage is done), .benchmw (mujoco 3.3.0, glfw and
+# pyopengl wheels for Meta-World's own envs), .gpu/gpu and one part .gpu/pK of the GPU wheels per call
+# (bench/gpu_parts.sh makes three); the call that completes the set installs them. Calls, back to back:
+#   1  carry .gl .bench .gpu/p1 .gpu/gpu                               bash bench/gpu_session.sh wgpu
+#   2  carry .gpu/p2 .gpu/gpu                                          bash bench/gpu_session.sh
+#   3  carry .gpu/p3 .gpu/gpu .gl .benchmw .bench/mtlevy-*.whl          ENVS_S=... bash bench/gpu_session.sh smoke envs
+#   4  carry .gl .bench/mtlevy-*.whl                                   bash bench/gpu_session.sh train
+# Results go to $OUT.
 set -uo pipefail
 OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
 export PYTHONUNBUFFERED=1 XLA_PYTHON_CLIENT_PREALLOCATE=false NCCL_NVLS_ENABLE=0
