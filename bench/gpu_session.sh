@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Every GPU measurement of a session, for the device machine (no network, Python 3.12 with JAX).
-#   bash bench/gpu_session.sh STAGE...     stages: wgpu cpu smoke envs train
+#   bash bench/gpu_session.sh STAGE...     stages: wgpu wgpu-tests cpu smoke envs train
 # Carried: .gl (Vulkan/EGL loader .debs), .bench (the mtlevy abi3 wheel, bench_wgpu binary,
 # libvulkan.so.1; only the wheel once the wgpu stage is done), .benchmw (mujoco 3.3.0, glfw and
 # pyopengl wheels for Meta-World's own envs), .gpu/gpu and one part .gpu/pK of the GPU wheels per call
@@ -29,8 +29,8 @@ printf '#!/bin/sh\nPYTHONPATH=/tmp/mwsite:%s MUJOCO_GL=egl exec python3 "$@"\n' 
 for stage in "$@"; do
   echo "=== $stage $(date +%T)"
   case $stage in
-    wgpu) bash bench/gpu_host.sh 2>&1 | tee "$OUT/wgpu.md"
-          MTLEVY_WGPU_ADAPTER=nvidia timeout 150 python3 -m pytest -q -p no:cacheprovider tests/test_wgpu.py 2>&1 | tail -8 | tee "$OUT/pytest_wgpu.txt" ;;
+    wgpu) bash bench/gpu_host.sh 2>&1 | tee "$OUT/wgpu.md" ;;  # both backends compared at every step
+    wgpu-tests) MTLEVY_WGPU_ADAPTER=nvidia timeout 150 python3 -m pytest -q -p no:cacheprovider tests/test_wgpu.py 2>&1 | tail -8 | tee "$OUT/pytest_wgpu.txt" ;;
     cpu) python3 bench/bench_decide.py --max-envs 16000000 --threads 1 16 2>&1 | tee "$OUT/cpu.md" ;;
     smoke) timeout 300 python3 tools/gpu_smoke.py --steps 20 2>&1 | tee "$OUT/smoke.txt" ;;
     envs) s=${ENVS_S:-540}  # the whole env benchmark's seconds: half for the MT10 sweep
