@@ -146,10 +146,10 @@ def main():
             f"{r['share_sim']:.0%} | {r['share_explore']:.0%} | {r['share_learn']:.0%} |",
             flush=True,
         )
-    if args.json:
-        args.json.write_text(
-            json.dumps({"device": card, "env": env, "steps": steps, "results": results}, indent=2)
-        )
+        if args.json:  # after every case: a time limit keeps the finished ones
+            args.json.write_text(
+                json.dumps({"device": card, "env": env, "steps": steps, "results": results}, indent=2)
+            )
     return 0 if results else 1
 
 

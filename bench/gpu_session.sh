@@ -36,6 +36,6 @@ for stage in "$@"; do
     envs) s=${ENVS_S:-540}  # the whole env benchmark's seconds: half for the MT10 sweep
           timeout $s python3 bench/bench_envs.py --device cuda --mw-python /tmp/mwpy --out "$OUT/envs.json" \
             --budget-s $((s / 2)) --total-s $((s - 20)) 2>&1 | tee "$OUT/envs.md" ;;
-    train) timeout 480 python3 bench/bench_train.py --device cuda --steps 200 --json "$OUT/train.json" 2>&1 | tee "$OUT/train.md" ;;
+    train) timeout ${TRAIN_S:-480} python3 bench/bench_train.py --device cuda --steps 200 --json "$OUT/train.json" 2>&1 | tee "$OUT/train.md" ;;
   esac
 done
