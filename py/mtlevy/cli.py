@@ -72,8 +72,11 @@ def _train_command():
         import jax
 
         os.environ.setdefault("XLA_PYTHON_CLIENT_PREALLOCATE", "false")  # MuJoCo Warp shares the GPU
+        os.environ.setdefault("NCCL_NVLS_ENABLE", "0")  # no NVLink multicast (NCCL under shard="envs")
         if cfg.device == "cpu":
             jax.config.update("jax_platforms", "cpu")
+        if cfg.distributed:  # coordinator, process count and id from the environment (or a cluster)
+            jax.distributed.initialize()
         from mtlevy.train import format_summary
         from mtlevy.train import train as run
 

@@ -8,7 +8,9 @@ point is within ``success_radius`` of the goal. Dense reward ``1 - dist`` (in [0
 arena), sparse reward ``1.0`` on success. Finished envs reset inside ``step``; ``info["final_obs"]``
 is the last observation of a finished episode (``== obs`` for the others).
 
-The whole env state is a few arrays and a PRNG key, so :meth:`state_dict` / :meth:`load_state_dict`
+Resets draw from one PRNG key, or with ``world_ids`` from one key per env (``fold_in(seed, id)``), so
+that an env resets the same whatever batch it is simulated in. The whole env state is a few arrays
+and the key(s), so :meth:`state_dict` / :meth:`load_state_dict`
 let a resumed run continue exactly (as MT10's do).
 """
 
@@ -33,7 +35,11 @@ def _step(state, act, *, horizon, dense, obs_dim, n_tasks, radius):
     truncated = t >= horizon
     terminated = jnp.zeros_like(truncated)
     final_obs = _obs(pos, goal, obs_dim)
-    key, k = jax.random.split(key)
+    if key.ndim == 1:
+        key, k = jax.random.split(key)
+    else:  # one key per env
+        ks = jax.vmap(jax.random.split)(key)
+        key, k = ks[:, 0], ks[:, 1]
     new_pos, new_goal = _reset_draw(k, task, n_tasks)
     done = truncated[:, None]
     pos = jnp.where(done, new_pos, pos)
@@ -50,6 +56,8 @@ def _obs(pos, goal, obs_dim):
 
 
 def _reset_draw(key, task, n_tasks):
+    if key.ndim == 2:  # one key per env
+        return jax.vmap(lambda k, t: _reset_draw(k, t, n_tasks))(key, task)
     k1, k2 = jax.random.split(key)
     angle = 2 * jnp.pi * task / n_tasks
     centre = 0.6 * jnp.stack([jnp.cos(angle), jnp.sin(angle)], axis=-1)
@@ -69,6 +77,7 @@ class ToyMT:
         seed: PRNG seed of the resets.
         obs_dim, act_dim: observation / action widths (MT10's 39 and 4 by default).
         success_radius: distance to the goal that counts as success.
+        world_ids: int (N,): each env's own reset stream (default: one stream for all envs).
     """
 
     def __init__(
@@ -83,6 +92,7 @@ class ToyMT:
         obs_dim: int = 39,
         act_dim: int = 4,
         success_radius: float = 0.1,
+        world_ids=None,
     ):
         if reward not in ("dense", "sparse"):
             raise ValueError(f"reward must be 'dense' or 'sparse', got {reward!r}")
@@ -97,10 +107,22 @@ class ToyMT:
         self._radius = float(success_radius)
         self._seed = seed
         self._state = None
+        self._ids = None
+        if world_ids is not None:
+            ids = np.asarray(world_ids)
+            if ids.shape != (self.n_envs,) or ids.dtype.kind not in "iu":
+                raise ValueError(
+                    f"world_ids must be an int array of shape ({self.n_envs},), got {ids.dtype} {ids.shape}"
+                )
+            self._ids = jnp.asarray(ids, jnp.uint32)
 
     def reset(self):
         key = jax.random.PRNGKey(self._seed)
-        key, k = jax.random.split(key)
+        if self._ids is None:
+            key, k = jax.random.split(key)
+        else:
+            ks = jax.vmap(lambda i: jax.random.split(jax.random.fold_in(key, i)))(self._ids)
+            key, k = ks[:, 0], ks[:, 1]
         task = jnp.asarray(self.task, jnp.int32)
         pos, goal = _reset_draw(k, task, self.n_tasks)
         self._state = dict(pos=pos, goal=goal, t=jnp.zeros(self.n_envs, jnp.int32), key=key, task=task)

@@ -1,15 +1,24 @@
 """Training: multi-head SAC with an exploration method on MT10, many runs side by side.
 
 One job trains ``len(method) x len(seeds)`` independent runs. Every run has its own learner, replay
-buffer and PRNG key, stacked on a leading run axis and updated with ``jax.vmap`` (one group of runs
-per method, since methods differ in how they act); all runs' envs step together in one batched
-simulation. Per vector step:
+buffer and PRNG key, stacked on one leading run axis and updated with ``jax.vmap`` (methods differ on
+the device only in QMP's action selection, a per-run flag); all runs' envs step together in one
+batched simulation per device. Per vector step:
 
     head, mode = method.decide(reset)              # host: the explorer's decisions (N x 5 bytes/run)
     act        = select_action(...)                # device: one actor call, every env at its head
     obs, ...   = env.step(act)                     # device: the batched simulation
     buffer     = add(...); learner = update(...)   # device: jitted, several updates in one lax.scan
     method.record_episodes(finished episodes)      # host: success-rate EMA from training episodes
+
+Several devices (``devices``, ``shard``): a ``jax.sharding.Mesh`` with one axis over the local
+devices and the step functions under ``jax.shard_map``. ``shard="runs"``: device d holds runs
+``[d R/D, (d+1) R/D)`` with their own env, eval env and explorers, and nothing is communicated.
+``shard="envs"`` (data parallel): every device holds every run's learner (replicated) and
+``envs_per_task / D`` of each run's envs per task with their replay shard; each update draws
+``batch / D`` rows per device and ``pmean``'s the gradients. The host reads only the small per-step
+rows of :meth:`Trainer.step`; an env's resets depend only on (run, task, env index), so a sharded run
+of independent runs gives the same results as the unsharded one.
 
 Outputs under ``out/``: ``config.json``, ``checkpoint.npz`` (atomic; everything needed to resume
 exactly), ``summary.txt``, and per run ``<method>/seed<k>/{metrics.csv,eval.csv,tb/}``.
@@ -29,6 +38,8 @@ from typing import Any, Literal, NamedTuple
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.sharding import Mesh, NamedSharding
+from jax.sharding import PartitionSpec as P
 
 from mtlevy import checkpoint, replay
 from mtlevy.agents import exploration, mhsac
@@ -106,6 +117,13 @@ class TrainConfig:
     """qmp: score head j's proposal with the env's own task critic Q_i (QMP) or with Q_j."""
     explorer_backend: str = "cpu"
     """Backend of the Rust explorer (cpu, wgpu, auto)."""
+    devices: int | None = None
+    """Local JAX devices to shard over; None: the most that evenly split the job (printed)."""
+    shard: Literal["runs", "envs"] = "runs"
+    """What the devices split: whole runs (no communication), or each run's envs and batch (data
+    parallel, gradients all-reduced; envs_per_task, batch rows per task and eval_episodes must divide)."""
+    distributed: bool = False
+    """Call jax.distributed.initialize() first (several hosts; its settings from the environment)."""
     progress: bool = True
     """Show a progress bar."""
     plot: bool = True
@@ -174,6 +192,10 @@ class TrainConfig:
             raise ValueError(f"ez_epsilon: must be in [0, 1], got {self.ez_epsilon}")
         if self.ez_mu <= 1:
             raise ValueError(f"ez_mu: must be > 1, got {self.ez_mu}")
+        if self.devices is not None and self.devices < 1:
+            raise ValueError(f"devices: must be >= 1, got {self.devices}")
+        if self.shard not in ("runs", "envs"):
+            raise ValueError(f"shard: must be 'runs' or 'envs', got {self.shard!r}")
 
     def sac_config(self, obs_dim: int, act_dim: int) -> mhsac.SACConfig:
         sparse = self.reward == "sparse"
@@ -206,6 +228,9 @@ class TrainConfig:
         return cls(**d)
 
 
+BUFFER_SLOTS = ("obs", "act", "reward", "next_obs", "done")  # replay fields with a slot axis
+
+
 class RunState(NamedTuple):
     """Everything of one run that lives on the device."""
 
@@ -215,13 +240,23 @@ class RunState(NamedTuple):
     prev_act: jax.Array  # (N, A): the action each env executed last (what HOLD repeats)
 
 
-def make_env(cfg: TrainConfig, envs_per_task: int, seed: int, benchmark_seed: int | None = None):
+def make_env(
+    cfg: TrainConfig,
+    envs_per_task: int,
+    seed: int,
+    benchmark_seed: int | None = None,
+    *,
+    device: str | None = None,
+    world_ids=None,
+):
     """The job's env. ``benchmark_seed`` fixes MT10's 50 variations per task (default: ``seed``);
-    evaluation uses the training variations, as Meta-World's MT10 does."""
+    evaluation uses the training variations, as Meta-World's MT10 does. ``device``: the simulation's
+    device (default ``cfg.device``; ``cuda:d`` for shard d); ``world_ids``: each env's reset stream."""
+    device = cfg.device if device is None else device
     if cfg.env == "toy":
         from mtlevy.toy import ToyMT
 
-        return ToyMT(cfg.toy_tasks, envs_per_task, cfg.reward, cfg.horizon, seed, cfg.device)
+        return ToyMT(cfg.toy_tasks, envs_per_task, cfg.reward, cfg.horizon, seed, device, world_ids=world_ids)
     from mtlevy.envs import MT10
 
     return MT10(
@@ -229,10 +264,51 @@ def make_env(cfg: TrainConfig, envs_per_task: int, seed: int, benchmark_seed: in
         cfg.reward,
         cfg.horizon,
         seed,
-        cfg.device,
+        device,
         benchmark_seed=benchmark_seed,
         on_bad_action="clip",
+        world_ids=world_ids,
     )
+
+
+def pick_devices(cfg: TrainConfig, n_runs: int) -> list:
+    """The local JAX devices the job shards over (see ``TrainConfig.devices``); ValueError naming the
+    field that does not split."""
+    backend = "cpu" if cfg.device == "cpu" else "gpu"
+    try:
+        avail = jax.local_devices(backend=backend)
+    except RuntimeError as e:
+        raise ValueError(f"device: JAX has no {backend} device here ({e})") from None
+    # what each device gets an equal share of
+    if cfg.shard == "runs":
+        split = {"devices": (n_runs, "runs (methods x seeds)")}
+    else:
+        split = {
+            "envs_per_task": (cfg.envs_per_task, "envs per task"),
+            "batch_size": (cfg.batch_per_task, "batch rows per task"),
+            "eval_episodes": (cfg.eval_episodes, "eval episodes per task"),
+        }
+    if cfg.devices is None:
+        n = max(d for d in range(1, len(avail) + 1) if all(v % d == 0 for v, _ in split.values()))
+        print(f"devices: {n} of {len(avail)} local JAX {backend} device(s), shard={cfg.shard}")
+        return avail[:n]
+    n = cfg.devices
+    if n > len(avail):
+        raise ValueError(
+            f"devices: {n} requested, but JAX sees {len(avail)} local {backend} device(s) "
+            "(on the CPU, XLA_FLAGS=--xla_force_host_platform_device_count=N makes N)"
+        )
+    for name, (v, what) in split.items():
+        if v % n:
+            raise ValueError(
+                f"{name}: the {v} {what} do not split evenly over devices={n} (shard={cfg.shard})"
+            )
+    return avail[:n]
+
+
+def warp_device(cfg: TrainConfig, dev) -> str:
+    """The Warp device of the simulation that feeds JAX device ``dev``: its own GPU, or the CPU."""
+    return "cpu" if cfg.device == "cpu" else f"cuda:{getattr(dev, 'local_hardware_id', dev.id)}"
 
 
 def task_embeddings(cfg: TrainConfig):
@@ -270,26 +346,69 @@ class Trainer:
             saved = TrainConfig.from_json(json.loads((out / "config.json").read_text()))
             saved.steps, saved.progress, saved.resume = max(cfg.steps, saved.steps), cfg.progress, True
             cfg = saved
+        if jax.process_count() > 1:
+            raise ValueError(
+                "distributed: training over several processes is not supported yet; run one job per "
+                "host (each over its local devices) instead"
+            )
         self.cfg = cfg
         self.out = out
         self.n_seeds = len(cfg.seeds)
         self.runs = [(m, s) for m in cfg.method for s in cfg.seeds]
-        self.n_runs = len(self.runs)
-        T, E = cfg.n_tasks, cfg.envs_per_task
+        self.n_runs = R = len(self.runs)
+        T, E, EE = cfg.n_tasks, cfg.envs_per_task, cfg.eval_episodes
 
-        self.env = make_env(cfg, self.n_runs * E, cfg.seeds[0])
-        # Its own reset draws, but the training variations (benchmark seed), as Meta-World's MT10.
-        self.eval_env = make_env(cfg, self.n_runs * cfg.eval_episodes, 10_000 + cfg.seeds[0], cfg.seeds[0])
+        # ------------------------------------------------------------------ devices and shards
+        self.devices = pick_devices(cfg, R)
+        D = self.n_devices = len(self.devices)
+        self.mesh = Mesh(np.array(self.devices), ("d",))
+        self.data_parallel = cfg.shard == "envs"
+        # per shard: runs R_l, envs per task per run E_l, eval episodes per task per run EE_l
+        self.R_l = R if self.data_parallel else R // D
+        self.E_l = E // D if self.data_parallel else E
+        self.EE_l = EE // D if self.data_parallel else EE
+        N, N_l = T * E, T * self.E_l
+        # the within-run env index (k E + e) of each shard's envs (k E_l + e_l), shard-major
+        k, d, e = np.meshgrid(np.arange(T), np.arange(D), np.arange(self.E_l), indexing="ij")
+        cols = (k * E + d * self.E_l + e).transpose(1, 0, 2).reshape(D, N_l)
+        self.cols = cols.ravel() if self.data_parallel else np.arange(N)
+        self.cols_inv = np.argsort(self.cols)
+
+        seed0 = cfg.seeds[0]
+        self.envs, self.eval_envs = [], []
+        for d, dev in enumerate(self.devices):
+            wd = warp_device(cfg, dev)
+            ids = self._world_ids(d, E, self.E_l)
+            self.envs.append(make_env(cfg, self.R_l * self.E_l, seed0, device=wd, world_ids=ids))
+            # Its own reset draws, but the training variations (benchmark seed), as Meta-World's MT10.
+            ids = self._world_ids(d, EE, self.EE_l)
+            self.eval_envs.append(
+                make_env(cfg, self.R_l * self.EE_l, 10_000 + seed0, seed0, device=wd, world_ids=ids)
+            )
+        self.env = self.envs[0]
         self.task_names = tuple(n.removesuffix("-v3") for n in self.env.task_names)
         self.hard = [i for i, n in enumerate(self.task_names) if n in HARD_TASKS]
-        self.perm, self.inv = layout(T, self.n_runs, E)
-        self.perm_eval, self.inv_eval = layout(T, self.n_runs, cfg.eval_episodes)
+        # every shard simulates the same layout: grouped by task, then its runs, then their envs
+        self.perm, self.inv = layout(T, self.R_l, self.E_l)
+        self.perm_eval, self.inv_eval = layout(T, self.R_l, self.EE_l)
         self.env_task = np.repeat(np.arange(T), E)
-        self.eval_task = np.repeat(np.arange(T), cfg.eval_episodes)
         self.obs_dim, self.act_dim = self.env.obs_dim, self.env.act_dim
         self.sac_cfg = cfg.sac_config(self.obs_dim, self.act_dim)
         per_task = max(1, min(cfg.replay_capacity // T, cfg.vector_steps * E))
-        self.per_task_capacity = per_task
+        # each shard of a data-parallel run keeps its own share of the replay ring
+        self.per_task_capacity = max(1, per_task // D) if self.data_parallel else per_task
+        self.buf_shards = D if self.data_parallel else 1
+
+        # shardings: the run axis (shard="runs"), or envs, replay slots and batch rows (shard="envs")
+        if self.data_parallel:
+            slots = P(None, None, "d")
+            buf_spec = replay.Buffer(slots, slots, slots, slots, slots, P(), P())
+            self.state_spec = RunState(P(), buf_spec, P(), P(None, "d"))
+            self.rn_spec, self.run_spec, self.host_spec = P(None, "d"), P(), P(None, None, "d")
+        else:
+            self.state_spec = P("d")
+            self.rn_spec, self.run_spec, self.host_spec = P("d"), P("d"), P(None, "d")
+        self.sim_sharding = NamedSharding(self.mesh, P("d"))
 
         kw = dict(
             embeddings=task_embeddings(cfg),
@@ -300,14 +419,20 @@ class Trainer:
             ez_mu=cfg.ez_mu,
             explorer_backend=cfg.explorer_backend,
         )
-        self.methods = [exploration.make(m, self.env_task, self.n_seeds, cfg.seeds, **kw) for m in cfg.method]
-        self.states = tuple(self._init_group(per_task) for _ in cfg.method)
+        self.methods = []
+        for g, m in enumerate(cfg.method):
+            runs = range(g * self.n_seeds, (g + 1) * self.n_seeds)
+            adapters = [self._adapter(r) for r in runs]
+            self.methods.append(
+                exploration.make(m, self.env_task, self.n_seeds, cfg.seeds, explorer_adapters=adapters, **kw)
+            )
+        self.qmp = self._put(np.repeat([m.qmp for m in self.methods], self.n_seeds), self.run_spec)
+        self.states = self._init_states()
         self._build_functions()
 
         # host loop state
         self.t = 0
         self.obs = None
-        R, N = self.n_runs, self.env_task.size
         self.reset = np.ones((R, N), bool)
         self.ep_success = np.zeros((R, N), bool)
         self.ep_min = np.full((R, N, 2), np.inf)
@@ -321,88 +446,153 @@ class Trainer:
         self._start, self._elapsed0 = time.perf_counter(), 0.0
         self.sync = False  # block on the device after each stage, so the timers split the step exactly
 
+    # ----------------------------------------------------------------------------- shards
+    def _world_ids(self, d: int, per_task: int, per_task_l: int) -> np.ndarray:
+        """Reset stream of each env of shard d's simulation (layout: task, run, env): its index
+        ``(r T + k) per_task + e`` in the whole job, whatever the shards."""
+        T = self.cfg.n_tasks
+        k, r, e = np.meshgrid(np.arange(T), np.arange(self.R_l), np.arange(per_task_l), indexing="ij")
+        if self.data_parallel:
+            e = e + d * per_task_l
+        else:
+            r = r + d * self.R_l
+        return ((r * T + k) * per_task + e).ravel()
+
+    def _adapter(self, r: int) -> str | None:
+        """wgpu adapter of run r's explorer: the GPU of its shard (``pci:<bus id>``), None on the CPU."""
+        if self.cfg.device == "cpu" or self.cfg.explorer_backend == "cpu":
+            return None
+        dev = self.devices[r % self.n_devices if self.data_parallel else r // self.R_l]
+        import warp as wp
+
+        bus = getattr(wp.get_device(warp_device(self.cfg, dev)), "pci_bus_id", None)
+        return f"pci:{bus}" if bus else None
+
+    def _put(self, x, spec):
+        """A host array onto the mesh, each device receiving only its part."""
+        return jax.device_put(x, NamedSharding(self.mesh, spec))
+
+    def _put_rn(self, x: np.ndarray):
+        """A (R, N) host array in run order onto the mesh (data parallel: each shard's env columns)."""
+        return self._put(x[:, self.cols] if self.data_parallel else x, self.rn_spec)
+
+    def _split(self, x) -> list:
+        """Each device's block of a simulation-sharded array, in device order (no copy)."""
+        by_dev = {s.device: s.data for s in x.addressable_shards}
+        return [by_dev[d] for d in self.devices]
+
+    def _join(self, parts):
+        """One simulation-sharded array from each shard's env output (each put on its device)."""
+        parts = [jax.device_put(p, d) for p, d in zip(parts, self.devices, strict=True)]
+        shape = (sum(p.shape[0] for p in parts),) + tuple(parts[0].shape[1:])
+        return jax.make_array_from_single_device_arrays(shape, self.sim_sharding, parts)
+
+    def _step_envs(self, act):
+        """Steps each shard's env with its block of ``act``; the outputs joined as sharded arrays."""
+        outs = [env.step(a) for env, a in zip(self.envs, self._split(act), strict=True)]
+        obs, reward, terminated, truncated = (self._join([o[i] for o in outs]) for i in range(4))
+        info = {
+            k: self._join([o[4][k] for o in outs])
+            for k in ("success", "final_obs", "ee_to_obj", "obj_to_goal")
+        }
+        return obs, reward, terminated, truncated, info
+
+    def reset_envs(self):
+        """Resets every shard's training env; returns the joined observation."""
+        return self._join([env.reset() for env in self.envs])
+
+    def _tree_sharding(self, tree):
+        """The NamedSharding of every leaf of a states-shaped tree."""
+        spec = self.state_spec
+
+        def expand(s, sub):
+            return jax.tree.map(lambda _: NamedSharding(self.mesh, s), sub)
+
+        if isinstance(spec, P):
+            return expand(spec, tree)
+        return jax.tree.map(expand, spec, tree, is_leaf=lambda x: isinstance(x, P))
+
     # ---------------------------------------------------------------------------- device parts
-    def _init_group(self, per_task: int) -> RunState:
+    def _init_states(self) -> RunState:
         cfg, N = self.cfg, self.env_task.size
+        slots = self.buf_shards * self.per_task_capacity
 
         def one(seed):
             k_init, k_run = jax.random.split(jax.random.PRNGKey(seed))
-            buf = replay.init(cfg.n_tasks, per_task, self.obs_dim, self.act_dim)
+            buf = replay.init(cfg.n_tasks, slots, self.obs_dim, self.act_dim)
             return RunState(mhsac.init(self.sac_cfg, k_init), buf, k_run, jnp.zeros((N, self.act_dim)))
 
-        return jax.jit(jax.vmap(one))(jnp.asarray(cfg.seeds, jnp.uint32))
+        seeds = jnp.asarray([s for _, s in self.runs], jnp.uint32)
+        shapes = jax.eval_shape(jax.vmap(one), seeds)
+        return jax.jit(jax.vmap(one), out_shardings=self._tree_sharding(shapes))(seeds)
 
     def _build_functions(self) -> None:
-        sac_cfg, S = self.sac_cfg, self.n_seeds
+        sac_cfg, A = self.sac_cfg, self.act_dim
+        dp = "d" if self.data_parallel else None  # the data-parallel axis, if any
         perm, inv = jnp.asarray(self.perm), jnp.asarray(self.inv)
         perm_e, inv_e = jnp.asarray(self.perm_eval), jnp.asarray(self.inv_eval)
-        env_task, eval_task = jnp.asarray(self.env_task, jnp.int32), jnp.asarray(self.eval_task, jnp.int32)
-        qmp = [m.qmp for m in self.methods]
+        T = self.cfg.n_tasks
+        env_task = jnp.asarray(np.repeat(np.arange(T), self.E_l), jnp.int32)
+        eval_task = jnp.asarray(np.repeat(np.arange(T), self.EE_l), jnp.int32)
+        any_qmp = any(m.qmp for m in self.methods)  # else no run pays for QMP's proposals
         qmp_score = self.cfg.qmp_score
+        st, rn, run, sim = self.state_spec, self.rn_spec, self.run_spec, P("d")
 
-        def act_all(states, obs_sim, head, mode):
+        def shard(f, in_specs, out_specs):
+            return jax.shard_map(f, mesh=self.mesh, in_specs=in_specs, out_specs=out_specs)
+
+        # Each function below sees one device's shard: its runs (or its envs of every run).
+        def act_all(states, obs_sim, head, mode, qmp):
             obs = obs_sim[perm]
-            new, acts = [], []
-            for g, st in enumerate(states):
-                sl = slice(g * S, (g + 1) * S)
 
-                def one(s, o, h, m, g=g):
-                    key, k = jax.random.split(s.key)
-                    a = exploration.select_action(
-                        sac_cfg, s.sac, o, env_task, h, m, s.prev_act, k, qmp=qmp[g], qmp_score=qmp_score
-                    )
-                    return s._replace(key=key, prev_act=a), a
+            def one(s, o, h, m, q):
+                key, k = jax.random.split(s.key)
+                if dp:  # every shard of a run acts with its own noise
+                    k = jax.random.fold_in(k, jax.lax.axis_index(dp))
+                q = q if any_qmp else False
+                a = exploration.select_action(
+                    sac_cfg, s.sac, o, env_task, h, m, s.prev_act, k, qmp=q, qmp_score=qmp_score
+                )
+                return s._replace(key=key, prev_act=a), a
 
-                s2, a = jax.vmap(one)(st, obs[sl], head[sl], mode[sl])
-                new.append(s2)
-                acts.append(a)
-            act = jnp.concatenate(acts).reshape(-1, self.act_dim)[inv]
-            return tuple(new), act
+            new, act = jax.vmap(one)(states, obs, head, mode, qmp)
+            return new, act.reshape(-1, A)[inv]
 
         def learn_all(states, obs_sim, reward, next_obs_sim, terminated, *, n_updates):
             obs, nxt = obs_sim[perm], next_obs_sim[perm]
             rew, done = reward[perm], terminated[perm].astype(jnp.float32)
-            new, infos = [], []
-            for g, st in enumerate(states):
-                sl = slice(g * S, (g + 1) * S)
 
-                def one(s, o, r, no, d):
-                    buf = replay.add(s.buf, o, s.prev_act, r, no, d)
-                    sac, info = s.sac, {}
-                    key = s.key
-                    if n_updates:
-                        key, k = jax.random.split(key)
-                        sac, info = mhsac.update_many(sac_cfg, sac, buf, k, n_updates)
-                    return s._replace(sac=sac, buf=buf, key=key), info
+            def one(s, o, r, no, d):
+                buf = replay.add(s.buf, o, s.prev_act, r, no, d)
+                sac, info = s.sac, {}
+                key = s.key
+                if n_updates:
+                    key, k = jax.random.split(key)
+                    sac, info = mhsac.update_many(sac_cfg, sac, buf, k, n_updates, axis_name=dp)
+                return s._replace(sac=sac, buf=buf, key=key), info
 
-                s2, info = jax.vmap(one)(st, obs[sl], rew[sl], nxt[sl], done[sl])
-                new.append(s2)
-                infos.append(info)
-            return tuple(new), infos
+            return jax.vmap(one)(states, obs, rew, nxt, done)
 
         def eval_act(states, obs_sim):
             obs = obs_sim[perm_e]
-            acts = [
-                jax.vmap(lambda s, o: mhsac.mean_action(sac_cfg, s.sac.actor, o, eval_task))(
-                    st, obs[g * S : (g + 1) * S]
-                )
-                for g, st in enumerate(states)
-            ]
-            return jnp.concatenate(acts).reshape(-1, self.act_dim)[inv_e]
-
-        self._act = jax.jit(act_all, donate_argnums=0)
-        self._learn = {
-            n: jax.jit(partial(learn_all, n_updates=n), donate_argnums=0)
-            for n in (0, self.cfg.updates_per_step)
-        }
-        self._eval_act = jax.jit(eval_act)
+            act = jax.vmap(lambda s, o: mhsac.mean_action(sac_cfg, s.sac.actor, o, eval_task))(states, obs)
+            return act.reshape(-1, A)[inv_e]
 
         def to_host(terminated, truncated, success, d_obj, d_goal):
             done = jnp.logical_or(terminated, truncated)
             rows = [done, success, d_obj, d_goal]
             return jnp.stack([jnp.asarray(x, jnp.float32) for x in rows])[:, perm]
 
-        self._to_host = jax.jit(to_host)
+        self._act = jax.jit(shard(act_all, (st, sim, rn, rn, run), (st, sim)), donate_argnums=0)
+        # learning info: per run (sharded like the runs), or pmean'd over a data-parallel run's shards
+        self._learn = {
+            n: jax.jit(
+                shard(partial(learn_all, n_updates=n), (st, sim, sim, sim, sim), (st, run)), donate_argnums=0
+            )
+            for n in (0, self.cfg.updates_per_step)
+        }
+        self._eval_act = jax.jit(shard(eval_act, (st, sim), sim))
+        self._to_host = jax.jit(shard(to_host, (sim,) * 5, self.host_spec))
 
     # ------------------------------------------------------------------------------- the loop
     def step(self) -> None:
@@ -417,14 +607,17 @@ class Trainer:
         head, mode = np.concatenate(heads), np.concatenate(modes)
         if self.t < cfg.warmup_steps:
             mode = np.full_like(mode, exploration.RANDOM)
-        self.states, act = self._act(self.states, self.obs, jnp.asarray(head), jnp.asarray(mode))
+        head, mode = self._put_rn(head), self._put_rn(mode)
+        self.states, act = self._act(self.states, self.obs, head, mode, self.qmp)
         if self.sync:
             jax.block_until_ready(act)
         t1 = time.perf_counter()
-        obs, reward, terminated, truncated, info = self.env.step(act)
+        obs, reward, terminated, truncated, info = self._step_envs(act)
         host = np.asarray(
             self._to_host(terminated, truncated, info["success"], info["ee_to_obj"], info["obj_to_goal"])
         )
+        if self.data_parallel:  # each shard's env columns back in run order
+            host = host[..., self.cols_inv]
         t2 = time.perf_counter()
         n_up = cfg.updates_per_step if self.t >= cfg.warmup_steps else 0
         self.states, infos = self._learn[n_up](self.states, self.obs, reward, info["final_obs"], terminated)
@@ -464,13 +657,20 @@ class Trainer:
 
     def evaluate(self) -> np.ndarray:
         """Success rate (R, T) of the mean action over ``eval_episodes`` episodes per task."""
-        obs = self.eval_env.reset()
+        obs = self._join([env.reset() for env in self.eval_envs])
         self._eval_env_used = True
-        success = np.zeros(self.perm_eval.shape, bool)
+        success = np.zeros((self.n_devices,) + self.perm_eval.shape, bool)  # per shard (R_l, T EE_l)
         for _ in range(self.cfg.horizon):
-            obs, _, _, _, info = self.eval_env.step(self._eval_act(self.states, obs))
-            success |= np.asarray(info["success"])[self.perm_eval]
-        per_task = success.reshape(self.n_runs, self.cfg.n_tasks, self.cfg.eval_episodes).mean(-1)
+            acts = self._split(self._eval_act(self.states, obs))
+            outs = [env.step(a) for env, a in zip(self.eval_envs, acts, strict=True)]
+            obs = self._join([o[0] for o in outs])
+            for d, o in enumerate(outs):  # one small read per shard
+                success[d] |= np.asarray(o[4]["success"])[self.perm_eval]
+        R, T, D = self.n_runs, self.cfg.n_tasks, self.n_devices
+        success = success.reshape(D, self.R_l, T, self.EE_l)
+        if self.data_parallel:  # shards hold episodes of every run: put them side by side
+            success = success.transpose(1, 2, 0, 3)
+        per_task = success.reshape(R, T, self.cfg.eval_episodes).mean(-1)
         self.last_eval = per_task
         return per_task
 
@@ -489,15 +689,33 @@ class Trainer:
         return out
 
     # ---------------------------------------------------------------------------- checkpoints
+    def _env_tree(self, envs) -> dict | None:
+        """The envs' states for a checkpoint: one env's ``state_dict``, or one per shard."""
+        if getattr(envs[0], "state_dict", None) is None:
+            return None
+        states = [env.state_dict() for env in envs]
+        return states[0] if len(states) == 1 else {str(d): s for d, s in enumerate(states)}
+
+    def _load_env_tree(self, envs, tree: dict) -> None:
+        for d, env in enumerate(envs):
+            env.load_state_dict(tree if len(envs) == 1 else tree[str(d)])
+
     def state_tree(self) -> tuple[dict, dict]:
-        size = int(np.asarray(self.states[0].buf.size)[0])
-        groups = {}
-        for g, st in enumerate(self.states):
-            st = jax.device_get(st)
-            buf = st.buf._replace(
-                **{f: getattr(st.buf, f)[:, :, :size] for f in ("obs", "act", "reward", "next_obs", "done")}
-            )
-            groups[str(g)] = checkpoint.tree_to_dict(st._replace(buf=buf))
+        """The checkpoint: per method a group of its runs (stacked over seeds), host state, method and
+        env states. Gathers the device state to the host (not done per step)."""
+        st = jax.device_get(self.states)
+        size = int(np.asarray(st.buf.size)[0])
+        D, C, S = self.buf_shards, self.per_task_capacity, self.n_seeds
+
+        def filled(x):  # (R, T, D C, ...) -> (R, T, D size, ...): each replay shard's filled slots
+            y = x.reshape(x.shape[:2] + (D, C) + x.shape[3:])[:, :, :, :size]
+            return y.reshape(x.shape[:2] + (D * size,) + x.shape[3:])
+
+        st = st._replace(buf=st.buf._replace(**{f: filled(getattr(st.buf, f)) for f in BUFFER_SLOTS}))
+        groups = {
+            str(g): checkpoint.tree_to_dict(jax.tree.map(lambda x, g=g: x[g * S : (g + 1) * S], st))
+            for g in range(len(self.methods))
+        }
         host = {
             "reset": self.reset,
             "ep_success": self.ep_success,
@@ -512,17 +730,18 @@ class Trainer:
             "host": host,
             "methods": {str(m): meth.state_dict() for m, meth in enumerate(self.methods)},
         }
-        env_state = getattr(self.env, "state_dict", None)
+        env_state = self._env_tree(self.envs)
         if env_state is not None:
-            tree["env"] = env_state()
-        eval_state = getattr(self.eval_env, "state_dict", None)
+            tree["env"] = env_state
+        eval_state = self._env_tree(self.eval_envs)
         if eval_state is not None and self._eval_env_used:  # MT10's eval resets draw from its RNG
-            tree["eval_env"] = eval_state()
+            tree["eval_env"] = eval_state
         meta = {
             "t": self.t,
             "buffer_size": size,
             "config": self.cfg.to_json(),
             "env_state": env_state is not None,
+            "devices": self.n_devices,
         }
         return tree, meta
 
@@ -532,17 +751,23 @@ class Trainer:
 
     def restore(self) -> None:
         tree, meta = checkpoint.load(self.out / "checkpoint.npz")
-        size, cap = meta["buffer_size"], self.per_task_capacity
-        states = []
-        for g, st in enumerate(self.states):
-            d = dict(tree["groups"][str(g)])
-            for f in ("obs", "act", "reward", "next_obs", "done"):
-                k = f"buf.{f}"
-                pad = [(0, 0)] * d[k].ndim
-                pad[2] = (0, cap - size)
-                d[k] = np.pad(d[k], pad)
-            states.append(jax.tree.map(jnp.asarray, checkpoint.dict_to_tree(st, d)))
-        self.states = tuple(states)
+        saved_devices = int(meta.get("devices", 1))
+        if saved_devices != self.n_devices:
+            raise ValueError(
+                f"devices: the job ran on {saved_devices} device(s) and resumes only on as many "
+                f"(this one has {self.n_devices}); pass --devices {saved_devices}"
+            )
+        size, cap, D = meta["buffer_size"], self.per_task_capacity, self.buf_shards
+        groups = [tree["groups"][str(g)] for g in range(len(self.methods))]
+        d = {k: np.concatenate([grp[k] for grp in groups]) for k in groups[0]}  # one run axis
+        for f in BUFFER_SLOTS:
+            x = d[f"buf.{f}"]
+            x = x.reshape(x.shape[:2] + (D, size) + x.shape[3:])
+            pad = [(0, 0)] * x.ndim
+            pad[3] = (0, cap - size)
+            d[f"buf.{f}"] = np.pad(x, pad).reshape(x.shape[:2] + (D * cap,) + x.shape[4:])
+        host_states = checkpoint.dict_to_tree(self.states, d)
+        self.states = jax.device_put(host_states, self._tree_sharding(host_states))
         for m, meth in enumerate(self.methods):
             meth.load_state_dict(tree.get("methods", {}).get(str(m), {}))  # empty states save no keys
         self.t = int(meta["t"])
@@ -551,19 +776,20 @@ class Trainer:
         self.win_episodes, self.win_success = h["win_episodes"].copy(), h["win_success"].copy()
         self.keystate = [h["keystate"].reshape(-1, 4)]
         if "eval_env" in tree:
-            self.eval_env.load_state_dict(tree["eval_env"])
+            self._load_env_tree(self.eval_envs, tree["eval_env"])
             self._eval_env_used = True
         if meta["env_state"] and "env" in tree:
-            self.env.reset()
-            self.env.load_state_dict(tree["env"])
-            self.obs = jnp.asarray(h["obs"])
+            for env in self.envs:
+                env.reset()
+            self._load_env_tree(self.envs, tree["env"])
+            self.obs = self._put(h["obs"], P("d"))
             self.reset, self.ep_success, self.ep_min = (
                 h["reset"].copy(),
                 h["ep_success"].copy(),
                 h["ep_min"].copy(),
             )
         else:  # the simulation cannot be restored: every env starts a fresh episode
-            self.obs = self.env.reset()
+            self.obs = self.reset_envs()
             self.reset[:] = True
 
     # ------------------------------------------------------------------------------------ run
@@ -610,9 +836,8 @@ class Trainer:
 
     def _log_train(self, elapsed: float, rate: tuple[float, float]) -> None:
         step = self.t * self.cfg.envs_per_run
-        la = [np.exp(np.asarray(st.sac.log_alpha)) for st in self.states]
-        temps = np.concatenate(la)
-        infos = [jax.device_get(i) for i in self.last_info] if self.last_info else None
+        temps = np.exp(np.asarray(self.states.sac.log_alpha))  # (R, T)
+        infos = jax.device_get(self.last_info) if self.last_info else None
         tracked = [meth.success_rate() for meth in self.methods]
         for r in range(self.n_runs):
             g, s = divmod(r, self.n_seeds)
@@ -630,8 +855,8 @@ class Trainer:
                 "updates_per_s": rate[1],
             }
             if infos:
-                for k, v in infos[g].items():
-                    row[k] = float(np.asarray(v)[s])
+                for k, v in infos.items():
+                    row[k] = float(np.asarray(v)[r])
             for k, n in enumerate(self.task_names):
                 row[f"train_success/{n}"] = float(rate_t[k])
                 row[f"temperature/{n}"] = float(temps[r, k])
@@ -675,7 +900,7 @@ class Trainer:
             self.restore()
         else:
             (self.out / "config.json").write_text(json.dumps(cfg.to_json(), indent=2) + "\n")
-            self.obs = self.env.reset()
+            self.obs = self.reset_envs()
         self._open_logs(self.t * cfg.envs_per_run if cfg.resume else None)
         n = cfg.envs_per_run
         every = {

@@ -69,24 +69,36 @@ METHODS = (
 def select_action(
     cfg: mhsac.SACConfig, state: mhsac.SACState, obs, task, head, mode, prev_act, key, *, qmp, qmp_score
 ):
-    """Actions of one run's N envs: ``(N, A)``. Pure; vmap over runs."""
+    """Actions of one run's N envs: ``(N, A)``. Pure; vmap over runs.
+
+    ``qmp``: a Python bool, or a traced bool (a per-run flag, so runs of QMP and of other methods
+    share one vmapped call): then both selections are computed and the flag picks one.
+    """
     k_sample, k_rand = jax.random.split(key)
-    if qmp:
-        mean, log_std = mhsac.policy_outputs(cfg, state.actor, obs)  # (N, T, A)
-        proposals, _ = mhsac.squash_sample(mean, log_std, k_sample)  # (N, T, A): head j's a_j
-        n, t = proposals.shape[:2]
-        obs_rep = jnp.broadcast_to(obs[:, None], (n, t, obs.shape[-1]))
-        q = mhsac.q_values(cfg, state.critic, obs_rep, proposals).min(0)  # (N, T_prop, T_head)
-        if qmp_score == "own":
-            score = jnp.take_along_axis(q, task[:, None, None], axis=2)[..., 0]  # Q_i(s, a_j)
-        else:
-            score = jnp.diagonal(q, axis1=1, axis2=2)  # Q_j(s, a_j)
-        fresh = mhsac.take_head(proposals, jnp.argmax(score, axis=1))
-    else:
+    if isinstance(qmp, bool | np.bool_) and qmp:
+        fresh = _qmp_fresh(cfg, state, obs, task, k_sample, qmp_score)
+    elif isinstance(qmp, bool | np.bool_):
         fresh, _ = mhsac.sample_action(cfg, state.actor, obs, head, k_sample)
+    else:
+        own, _ = mhsac.sample_action(cfg, state.actor, obs, head, k_sample)
+        fresh = jnp.where(qmp, _qmp_fresh(cfg, state, obs, task, k_sample, qmp_score), own)
     rand = jax.random.uniform(k_rand, fresh.shape, minval=-1.0, maxval=1.0)
     mode = mode[:, None]
     return jnp.where(mode == FRESH, fresh, jnp.where(mode == RANDOM, rand, prev_act))
+
+
+def _qmp_fresh(cfg, state, obs, task, k_sample, qmp_score):
+    """QMP: every head proposes an action; the critic's argmax picks one per env."""
+    mean, log_std = mhsac.policy_outputs(cfg, state.actor, obs)  # (N, T, A)
+    proposals, _ = mhsac.squash_sample(mean, log_std, k_sample)  # (N, T, A): head j's a_j
+    n, t = proposals.shape[:2]
+    obs_rep = jnp.broadcast_to(obs[:, None], (n, t, obs.shape[-1]))
+    q = mhsac.q_values(cfg, state.critic, obs_rep, proposals).min(0)  # (N, T_prop, T_head)
+    if qmp_score == "own":
+        score = jnp.take_along_axis(q, task[:, None, None], axis=2)[..., 0]  # Q_i(s, a_j)
+    else:
+        score = jnp.diagonal(q, axis1=1, axis2=2)  # Q_j(s, a_j)
+    return mhsac.take_head(proposals, jnp.argmax(score, axis=1))
 
 
 # -------------------------------------------------------------------------------------------- host
@@ -128,7 +140,8 @@ class QMP(Method):
 
 
 class MTLevy(Method):
-    """The Rust core: one :class:`mtlevy.Explorer` per run (``core_kw``: the ablation switches)."""
+    """The Rust core: one :class:`mtlevy.Explorer` per run (``core_kw``: the ablation switches;
+    ``explorer_adapters``: each run's wgpu adapter, e.g. the GPU of its shard)."""
 
     name = "mt-levy"
     core_kw: dict = {}
@@ -143,6 +156,7 @@ class MTLevy(Method):
         horizon=150,
         n_neighbors=5,
         explorer_backend="cpu",
+        explorer_adapters=None,
         levy_alpha=2.0,
         **kw,
     ):
@@ -152,6 +166,7 @@ class MTLevy(Method):
         core_kw = dict(self.core_kw)
         if core_kw.get("success_tracking") is False:
             core_kw["alpha_offset"] = levy_alpha - 1.0  # the core fixes alpha at 1 + alpha_offset
+        adapters = [None] * len(seeds) if explorer_adapters is None else list(explorer_adapters)
         self.explorers = [
             Explorer(
                 self.env_task,
@@ -160,9 +175,10 @@ class MTLevy(Method):
                 n_neighbors=n_neighbors,
                 seed=int(s),
                 backend=explorer_backend,
+                adapter=adapter,
                 **core_kw,
             )
-            for s in seeds
+            for s, adapter in zip(seeds, adapters, strict=True)
         ]
         self._head = np.empty((n_runs, self.n_envs), np.int32)
         self._mode = np.empty((n_runs, self.n_envs), np.int8)

@@ -14,6 +14,9 @@ Paper (Lee, Cho, Kim, IROS 2025), appendix Table I, with the authors' code where
 
 Everything is a pure function ``state -> state``; :func:`update_many` runs several updates in one
 ``lax.scan``. Runs are independent pytrees, so ``jax.vmap`` over a leading run axis trains many.
+Data parallel (``axis_name``, inside ``jax.shard_map``): each device holds a slice of the batch, the
+gradients and logged losses are ``pmean``'d over the axis (so parameters and optimizer states stay
+replicated), and the sampling noise of row b is the same as in one update on the whole batch.
 """
 
 from __future__ import annotations
@@ -132,9 +135,19 @@ def policy_outputs(cfg: SACConfig, actor_params, obs):
     return mean, jnp.clip(log_std, cfg.log_std_min, cfg.log_std_max)
 
 
-def squash_sample(mean, log_std, key):
+def _normal(key, shape, axis_name=None):
+    """``normal(key, shape)``; with ``axis_name``, this device's rows of the normal draw of the whole
+    (device-major) batch, so a data-parallel update sees the noise of the unsharded one."""
+    if axis_name is None:
+        return jax.random.normal(key, shape)
+    n, i = jax.lax.axis_size(axis_name), jax.lax.axis_index(axis_name)
+    full = jax.random.normal(key, (n * shape[0],) + tuple(shape[1:]))
+    return jax.lax.dynamic_slice_in_dim(full, i * shape[0], shape[0])
+
+
+def squash_sample(mean, log_std, key, axis_name=None):
     """tanh-Gaussian sample and its log-probability (summed over the action axis)."""
-    eps = jax.random.normal(key, mean.shape)
+    eps = _normal(key, mean.shape, axis_name)
     u = mean + jnp.exp(log_std) * eps
     logp = -0.5 * (eps**2 + jnp.log(2 * jnp.pi)) - log_std
     # log(1 - tanh(u)^2), stably
@@ -147,10 +160,10 @@ def take_head(x, head):
     return jnp.take_along_axis(x, head.reshape(head.shape + (1,) * (x.ndim - 1)), axis=1)[:, 0]
 
 
-def sample_action(cfg: SACConfig, actor_params, obs, head, key):
+def sample_action(cfg: SACConfig, actor_params, obs, head, key, axis_name=None):
     """A fresh action (and its log-prob) from head ``head[n]`` for each row ``n``."""
     mean, log_std = policy_outputs(cfg, actor_params, obs)
-    return squash_sample(take_head(mean, head), take_head(log_std, head), key)
+    return squash_sample(take_head(mean, head), take_head(log_std, head), key, axis_name)
 
 
 def mean_action(cfg: SACConfig, actor_params, obs, head):
@@ -171,10 +184,10 @@ def q_values(cfg: SACConfig, critic_params, obs, act):
 # ---------------------------------------------------------------------------------------- update
 
 
-def _losses_critic(cfg, critic_params, state: SACState, batch: replay.Batch, key):
+def _losses_critic(cfg, critic_params, state: SACState, batch: replay.Batch, key, axis_name):
     task = batch.task
     alpha = jnp.exp(state.log_alpha)[task]
-    next_a, next_logp = sample_action(cfg, state.actor, batch.next_obs, task, key)
+    next_a, next_logp = sample_action(cfg, state.actor, batch.next_obs, task, key, axis_name)
     q_next = take_head(jnp.moveaxis(q_values(cfg, state.target, batch.next_obs, next_a), 0, -1), task)
     target = jnp.min(q_next, axis=-1) - alpha * next_logp
     y = jax.lax.stop_gradient(batch.reward + cfg.gamma * (1.0 - batch.done) * target)
@@ -183,29 +196,38 @@ def _losses_critic(cfg, critic_params, state: SACState, batch: replay.Batch, key
     return loss, {"critic_loss": loss, "q": q.mean()}
 
 
-def _loss_actor(cfg, actor_params, critic_params, log_alpha, batch: replay.Batch, key):
+def _loss_actor(cfg, actor_params, critic_params, log_alpha, batch: replay.Batch, key, axis_name):
     task = batch.task
-    a, logp = sample_action(cfg, actor_params, batch.obs, task, key)
+    a, logp = sample_action(cfg, actor_params, batch.obs, task, key, axis_name)
     q = take_head(jnp.moveaxis(q_values(cfg, critic_params, batch.obs, a), 0, -1), task).min(-1)
     alpha = jnp.exp(log_alpha)[task]
     loss = (jax.lax.stop_gradient(alpha) * logp - q).mean()
     return loss, logp
 
 
-def update(cfg: SACConfig, state: SACState, batch: replay.Batch, key) -> tuple[SACState, dict]:
-    """One SAC gradient update on ``batch`` (a pure function)."""
+def update(
+    cfg: SACConfig, state: SACState, batch: replay.Batch, key, axis_name=None
+) -> tuple[SACState, dict]:
+    """One SAC gradient update on ``batch`` (a pure function). With ``axis_name`` (inside
+    ``shard_map``), ``batch`` is this device's slice of the batch: every loss is a mean over rows
+    with equal rows per device, so the ``pmean`` of the gradients is the whole batch's gradient."""
     oa, oc, ot = _optimizers(cfg)
     k_critic, k_actor = jax.random.split(key)
 
+    def mean(x):  # over the data-parallel axis, if any
+        return x if axis_name is None else jax.lax.pmean(x, axis_name)
+
     (_, info), g = jax.value_and_grad(_losses_critic, argnums=1, has_aux=True)(
-        cfg, state.critic, state, batch, k_critic
+        cfg, state.critic, state, batch, k_critic, axis_name
     )
+    g = mean(g)
     upd, critic_opt = oc.update(g, state.critic_opt, state.critic)
     critic = optax.apply_updates(state.critic, upd)
 
     (actor_loss, logp), g = jax.value_and_grad(_loss_actor, argnums=1, has_aux=True)(
-        cfg, state.actor, critic, state.log_alpha, batch, k_actor
+        cfg, state.actor, critic, state.log_alpha, batch, k_actor, axis_name
     )
+    g = mean(g)
     upd, actor_opt = oa.update(g, state.actor_opt, state.actor)
     actor = optax.apply_updates(state.actor, upd)
 
@@ -216,22 +238,31 @@ def update(cfg: SACConfig, state: SACState, batch: replay.Batch, key) -> tuple[S
         return (jnp.exp(log_alpha)[batch.task] * bracket).mean()
 
     a_loss, g = jax.value_and_grad(alpha_loss)(state.log_alpha)
+    g = mean(g)
     upd, alpha_opt = ot.update(g, state.alpha_opt, state.log_alpha)
     log_alpha = optax.apply_updates(state.log_alpha, upd)
 
     target = optax.incremental_update(critic, state.target, cfg.tau)
     new = SACState(actor, critic, target, log_alpha, actor_opt, critic_opt, alpha_opt, state.updates + 1)
     info = dict(info, actor_loss=actor_loss, alpha_loss=a_loss, entropy=-logp.mean())
-    return new, info
+    return new, mean(info)
 
 
-def update_many(cfg: SACConfig, state: SACState, buf: replay.Buffer, key, n: int) -> tuple[SACState, dict]:
-    """``n`` updates in one ``lax.scan``, each on a fresh batch of ``batch_per_task`` rows per task."""
+def update_many(
+    cfg: SACConfig, state: SACState, buf: replay.Buffer, key, n: int, axis_name=None
+) -> tuple[SACState, dict]:
+    """``n`` updates in one ``lax.scan``, each on a fresh batch of ``batch_per_task`` rows per task.
+    With ``axis_name``, ``buf`` is this device's replay shard and it draws its share of the rows."""
+    per_task = cfg.batch_per_task
+    if axis_name is not None:
+        per_task //= jax.lax.axis_size(axis_name)
 
     def body(s, k):
         kb, ku = jax.random.split(k)
-        batch = replay.sample(buf, kb, cfg.batch_per_task)
-        return update(cfg, s, batch, ku)
+        if axis_name is not None:  # each device samples its own rows
+            kb = jax.random.fold_in(kb, jax.lax.axis_index(axis_name))
+        batch = replay.sample(buf, kb, per_task)
+        return update(cfg, s, batch, ku, axis_name)
 
     state, infos = jax.lax.scan(body, state, jax.random.split(key, n))
     return state, jax.tree.map(lambda x: x[-1], infos)

@@ -348,6 +348,12 @@ def seed_worlds(seed: int, world_offset: int, rng: wp.array[wp.uint32]):
 
 
 @wp.kernel
+def seed_worlds_ids(seed: int, ids: wp.array[wp.int32], rng: wp.array[wp.uint32]):
+    i = wp.tid()
+    rng[i] = wp.rand_init(seed, ids[i])
+
+
+@wp.kernel
 def reset_static_geoms(
     done: wp.array[wp.uint8],
     variation: wp.array[wp.int32],

@@ -127,6 +127,9 @@ class MT10:
         output: "jax" (JAX arrays on the env's device, via DLPack) or "warp" (`wp.array`s, for
             callers without a CUDA-enabled JAX; flags stay uint8 0/1 there).
         cuda_graph: capture the step as a CUDA graph on CUDA devices.
+        world_ids: int (N,): the reset RNG stream of each world (default: its index). A caller that
+            splits one batch of worlds over several envs (one per GPU) passes ids that do not
+            depend on the split, so each world resets the same whatever the split.
         nconmax, njmax: contacts and constraint rows allocated per world (MuJoCo Warp sizes
             its buffers up front; the MT10 scenes need up to ~90 rows, peg-insert-side
             when grasping).
@@ -152,6 +155,7 @@ class MT10:
         cuda_graph: bool = True,
         nconmax: int = 64,
         njmax: int = 256,
+        world_ids=None,
     ):
         counts = self._parse_counts(envs_per_task)
         if reward not in ("dense", "sparse"):
@@ -180,6 +184,14 @@ class MT10:
         self.num_envs = int(sum(counts))
         if self.num_envs == 0:
             raise ValueError("envs_per_task gives no environments")
+        if world_ids is not None:
+            ids = np.asarray(world_ids)
+            if ids.shape != (self.num_envs,) or ids.dtype.kind not in "iu":
+                raise ValueError(
+                    f"world_ids must be an int array of shape ({self.num_envs},), got {ids.dtype} {ids.shape}"
+                )
+            if ids.size and (ids.min() < 0 or ids.max() >= 2**31):
+                raise ValueError("world_ids entries must lie in [0, 2**31)")
         task = np.concatenate([np.full(c, k, dtype=np.int32) for k, c in enumerate(counts)])
         self.task = task  # (N,) int index into task_names
         mjw = _mjw()
@@ -194,7 +206,11 @@ class MT10:
             self._variation = wp.zeros(N, dtype=wp.int32)
             self._episode = wp.zeros(N, dtype=wp.int32)
             self._rng = wp.zeros(N, dtype=wp.uint32)
-            wp.launch(K.seed_worlds, dim=N, inputs=[self.seed % 2**31, 0, self._rng])
+            if world_ids is None:
+                wp.launch(K.seed_worlds, dim=N, inputs=[self.seed % 2**31, 0, self._rng])
+            else:
+                ids = wp.array(np.asarray(world_ids, np.int32), dtype=wp.int32)
+                wp.launch(K.seed_worlds_ids, dim=N, inputs=[self.seed % 2**31, ids, self._rng])
             self._cst = wp.zeros((N, CST_DIM), dtype=float)
             self._prev = wp.zeros((N, FRAME_DIM), dtype=float)
             self._no_force = wp.full(N, -1, dtype=wp.int32)
