@@ -217,15 +217,20 @@ def update(
     def mean(x):  # over the data-parallel axis, if any
         return x if axis_name is None else jax.lax.pmean(x, axis_name)
 
+    def local(params):
+        # This device's own copy of the (replicated) params, so that their gradient is this device's
+        # batch slice's alone; differentiating replicated params directly would psum it.
+        return params if axis_name is None else jax.lax.pcast(params, axis_name, to="varying")
+
     (_, info), g = jax.value_and_grad(_losses_critic, argnums=1, has_aux=True)(
-        cfg, state.critic, state, batch, k_critic, axis_name
+        cfg, local(state.critic), state, batch, k_critic, axis_name
     )
     g = mean(g)
     upd, critic_opt = oc.update(g, state.critic_opt, state.critic)
     critic = optax.apply_updates(state.critic, upd)
 
     (actor_loss, logp), g = jax.value_and_grad(_loss_actor, argnums=1, has_aux=True)(
-        cfg, state.actor, critic, state.log_alpha, batch, k_actor, axis_name
+        cfg, local(state.actor), critic, state.log_alpha, batch, k_actor, axis_name
     )
     g = mean(g)
     upd, actor_opt = oa.update(g, state.actor_opt, state.actor)
@@ -237,7 +242,7 @@ def update(
     def alpha_loss(log_alpha):
         return (jnp.exp(log_alpha)[batch.task] * bracket).mean()
 
-    a_loss, g = jax.value_and_grad(alpha_loss)(state.log_alpha)
+    a_loss, g = jax.value_and_grad(alpha_loss)(local(state.log_alpha))
     g = mean(g)
     upd, alpha_opt = ot.update(g, state.alpha_opt, state.log_alpha)
     log_alpha = optax.apply_updates(state.log_alpha, upd)
