@@ -77,7 +77,7 @@ def run_case(args, env, runs, ept, ups, batch, steps):
     )
     t0 = time.perf_counter()
     tr = Trainer(cfg)
-    tr.obs = tr.env.reset()
+    tr.obs = tr.reset_envs()
     for _ in range(cfg.warmup_steps + 5):  # compiles the add-only and the update paths
         tr.step()
     import jax
