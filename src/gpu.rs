@@ -28,7 +28,8 @@ use crate::backend::{Backend, EnvStates, Outputs};
 use crate::error::{Error, Result};
 use crate::tasks::TaskTable;
 
-/// Name (case-insensitive substring) of the adapter to use, or "software" for the CPU one (lavapipe).
+/// Name (case-insensitive substring) of the adapter to use, "software" for the CPU one (lavapipe), or
+/// "pci:<bus id>" for the adapter at that PCI address (e.g. CUDA's "00000000:3B:00", for one GPU per shard).
 pub const ADAPTER_ENV: &str = "MTLEVY_WGPU_ADAPTER";
 /// Seconds a step may wait for the device before it fails (default `DEFAULT_TIMEOUT`).
 pub const TIMEOUT_ENV: &str = "MTLEVY_WGPU_TIMEOUT_S";
@@ -95,7 +96,8 @@ enum DecideBinding {
 /// How to open the device. `from_env` fills what the caller left open from the environment.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GpuOptions {
-    /// Adapter name (case-insensitive substring), "software" (or "cpu") for a CPU adapter, `None`: the
+    /// Adapter name (case-insensitive substring), "software" (or "cpu") for a CPU adapter,
+    /// "pci:<domain>:<bus>:<device>[.<function>]" (hex) for the adapter at that PCI address, `None`: the
     /// best one (discrete, integrated, virtual, other, then CPU).
     pub adapter: Option<String>,
     /// Refuse software adapters unless one was named (what backend "auto" asks).
@@ -202,6 +204,16 @@ pub fn adapters() -> Vec<(String, String, String)> {
         .collect()
 }
 
+/// A PCI address "domain:bus:device[.function]" (hex, any width or case) as (domain, bus, device); the
+/// function is ignored. wgpu writes "0000:3b:00.0", CUDA (and Warp) "00000000:3B:00".
+fn parse_pci(s: &str) -> Option<(u32, u32, u32)> {
+    let s = s.trim();
+    let s = s.split_once('.').map_or(s, |(head, _)| head);
+    let mut parts = s.split(':').map(|p| u32::from_str_radix(p, 16).ok());
+    let (d, b, v) = (parts.next()??, parts.next()??, parts.next()??);
+    parts.next().is_none().then_some((d, b, v))
+}
+
 fn pick_adapter(instance: &wgpu::Instance, options: &GpuOptions) -> Result<wgpu::Adapter> {
     let all = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::VULKAN));
     let listing = all
@@ -225,6 +237,23 @@ fn pick_adapter(instance: &wgpu::Instance, options: &GpuOptions) -> Result<wgpu:
             .into_iter()
             .find(is_cpu)
             .ok_or_else(|| format!("no software (CPU) adapter among {listing}")),
+        Some(s) if s.len() > 4 && s[..4].eq_ignore_ascii_case("pci:") => match parse_pci(&s[4..]) {
+            None => Err(format!(
+                "adapter {s:?}: expected pci:<domain>:<bus>:<device>[.<function>] in hex"
+            )),
+            Some(want) => {
+                let buses = all
+                    .iter()
+                    .map(|a| format!("{:?}", a.get_info().device_pci_bus_id))
+                    .collect::<Vec<_>>()
+                    .join(", ");
+                all.into_iter()
+                    .find(|a| parse_pci(&a.get_info().device_pci_bus_id) == Some(want))
+                    .ok_or_else(|| {
+                        format!("no adapter at PCI address {s:?} among {listing} (bus ids {buses})")
+                    })
+            }
+        },
         Some(name) => {
             let want = name.to_lowercase();
             all.into_iter()
@@ -1283,6 +1312,16 @@ pub fn philox_on_gpu(
 #[cfg(test)]
 mod unit {
     use super::*;
+
+    #[test]
+    fn pci_addresses_parse_in_wgpu_and_cuda_forms() {
+        assert_eq!(parse_pci("0000:3b:00.0"), Some((0, 0x3b, 0)));
+        assert_eq!(parse_pci("00000000:3B:00"), Some((0, 0x3b, 0)));
+        assert_eq!(parse_pci(" 0001:c1:1f.7 "), Some((1, 0xc1, 0x1f)));
+        for bad in ["", "3b:00", "0000:3b:00:00", "0000:zz:00.0", "nvidia"] {
+            assert_eq!(parse_pci(bad), None, "{bad}");
+        }
+    }
 
     #[test]
     fn out_of_memory_is_named() {

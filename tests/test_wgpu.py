@@ -126,6 +126,14 @@ def test_unknown_adapter_is_a_runtime_error(monkeypatch):
         Explorer(np.zeros(8, int), backend="wgpu")
 
 
+def test_adapter_by_pci_address():
+    # What the trainer passes for shard d's GPU (CUDA's bus id); lavapipe has no PCI address.
+    with pytest.raises(RuntimeError, match="no adapter at PCI address"):
+        Explorer(np.zeros(8, int), backend="wgpu", adapter="pci:00000000:99:00")
+    with pytest.raises(RuntimeError, match="expected pci:<domain>"):
+        Explorer(np.zeros(8, int), backend="wgpu", adapter="pci:nvidia")
+
+
 def test_adapter_by_name_and_software():
     name = ADAPTERS[0]["name"]
     assert name in Explorer(np.zeros(8, int), backend="wgpu", adapter=name.split()[0].upper()).backend

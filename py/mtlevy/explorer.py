@@ -88,7 +88,9 @@ class Explorer:
             same results bit for bit; ``"auto"``: wgpu on a real GPU, else the CPU (with a warning
             on the ``mtlevy`` logger that says why).
         adapter: wgpu adapter to use: a case-insensitive part of its name (``"nvidia"``,
-            ``"llvmpipe"``), or ``"software"`` for a CPU adapter (Mesa's lavapipe). None: the
+            ``"llvmpipe"``), ``"software"`` for a CPU adapter (Mesa's lavapipe), or ``"pci:<bus id>"``
+            for the adapter at that PCI address (CUDA's form ``00000000:3B:00`` or wgpu's
+            ``0000:3b:00.0``; the trainer passes each shard's GPU). None: the
             ``MTLEVY_WGPU_ADAPTER`` environment variable, else the best adapter, GPUs first. See
             :func:`wgpu_adapters`.
         reset_counter: restart an env's counter when its episode starts (the paper). False

@@ -68,8 +68,6 @@ def test_runs_sharded_over_four_devices_match_one_device(jobs):
 
 
 def test_sharded_job_resumes_exactly(jobs):
-    a, _ = params(jobs / "d4")
-    b, _ = params(jobs / "d4cut")
     tree_a, _ = checkpoint.load(jobs / "d4" / "checkpoint.npz")
     tree_b, _ = checkpoint.load(jobs / "d4cut" / "checkpoint.npz")
     a, b = checkpoint.flatten(tree_a), checkpoint.flatten(tree_b)  # env states (one per shard) too
