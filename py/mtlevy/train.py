@@ -465,6 +465,7 @@ class Trainer:
         dev = self.devices[r % self.n_devices if self.data_parallel else r // self.R_l]
         import warp as wp
 
+        wp.init()  # already done by MT10; not by the toy env
         bus = getattr(wp.get_device(warp_device(self.cfg, dev)), "pci_bus_id", None)
         return f"pci:{bus}" if bus else None
 
