@@ -35,7 +35,7 @@ for stage in "$@"; do
     smoke) timeout 300 python3 tools/gpu_smoke.py --steps 20 2>&1 | tee "$OUT/smoke.txt" ;;
     envs) s=${ENVS_S:-540}  # the whole env benchmark's seconds: half for the MT10 sweep
           timeout $s python3 bench/bench_envs.py --device cuda --mw-python /tmp/mwpy --out "$OUT/envs.json" \
-            --budget-s $((s / 2)) --total-s $((s - 20)) 2>&1 | tee "$OUT/envs.md" ;;
+            --budget-s $((s / 2)) --total-s $((s - 20)) ${ENVS_SIZES:+--sizes $ENVS_SIZES} 2>&1 | tee "$OUT/envs.md" ;;
     train) timeout ${TRAIN_S:-480} python3 bench/bench_train.py --device cuda --steps 200 --json "$OUT/train.json" 2>&1 | tee "$OUT/train.md" ;;
   esac
 done
