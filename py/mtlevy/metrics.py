@@ -21,8 +21,8 @@ from pathlib import Path
 class CSVLog:
     """Appends rows to a CSV file with a fixed header; each row is flushed at once.
 
-    ``truncate_after`` (resume): rows whose ``step`` exceeds it are dropped first, so a resumed run
-    writes no duplicate rows.
+    ``truncate_after``: rows whose ``step`` exceeds it are dropped first, so a resumed run writes no
+    duplicate rows (-1: a fresh run keeps none).
     """
 
     def __init__(self, path: Path, fields: list[str], truncate_after: int | None = None):
@@ -36,7 +36,7 @@ class CSVLog:
                 w.writeheader()
                 w.writerows(rows)
             os.replace(tmp, self.path)
-        new = not self.path.exists()
+        new = not self.path.exists() or self.path.stat().st_size == 0  # a crash may leave it empty
         self._f = open(self.path, "a", newline="")
         self._w = csv.DictWriter(self._f, self.fields, extrasaction="ignore")
         if new:

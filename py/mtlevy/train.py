@@ -29,6 +29,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import shutil
 import time
 from dataclasses import dataclass
 from functools import partial
@@ -65,6 +66,8 @@ class TrainConfig:
     """Output folder (config, checkpoint, metrics, summary)."""
     resume: bool = False
     """Continue the run in ``out`` from its checkpoint (its saved config; ``steps`` may be raised)."""
+    overwrite: bool = False
+    """Start afresh in an ``out`` that already holds a run (its logs and checkpoint are replaced)."""
     device: Literal["cpu", "cuda"] = "cpu"
     """Where the simulation and JAX run."""
     env: Literal["mt10", "toy"] = "mt10"
@@ -343,6 +346,11 @@ class Trainer:
         if cfg.resume:
             if not (out / "config.json").exists() or not (out / "checkpoint.npz").exists():
                 raise ValueError(f"resume: {out} holds no run to resume (config.json and checkpoint.npz)")
+        elif (out / "checkpoint.npz").exists() and not cfg.overwrite:
+            raise ValueError(
+                f"out: {out} already holds a run (checkpoint.npz); pass --resume to continue it, "
+                "--overwrite to start it afresh, or another --out"
+            )
             saved = TrainConfig.from_json(json.loads((out / "config.json").read_text()))
             saved.steps, saved.progress, saved.resume = max(cfg.steps, saved.steps), cfg.progress, True
             cfg = saved
@@ -828,6 +836,8 @@ class Trainer:
         for r in range(self.n_runs):
             d = self._run_dir(r)
             d.mkdir(parents=True, exist_ok=True)
+            if truncate_after == -1:  # a fresh run: no earlier run's TensorBoard events either
+                shutil.rmtree(d / "tb", ignore_errors=True)
             run_cfg = dict(self.cfg.to_json(), method=[self.runs[r][0]], seeds=[self.runs[r][1]])
             run_cfg["job"] = str(self.out)  # trained side by side with the job's other runs
             (d / "config.json").write_text(json.dumps(run_cfg, indent=2) + "\n")
@@ -902,7 +912,7 @@ class Trainer:
         else:
             (self.out / "config.json").write_text(json.dumps(cfg.to_json(), indent=2) + "\n")
             self.obs = self.reset_envs()
-        self._open_logs(self.t * cfg.envs_per_run if cfg.resume else None)
+        self._open_logs(self.t * cfg.envs_per_run if cfg.resume else -1)  # fresh: no rows kept
         n = cfg.envs_per_run
         every = {
             "log": max(1, cfg.log_every // n),

@@ -126,6 +126,18 @@ def test_bad_configs_fail_clearly(tmp_path, change, message):
         Trainer(cfg_for(tmp_path, "missing", **change))
 
 
+def test_fresh_run_over_an_old_one_needs_overwrite(tmp_path):
+    short = cfg_for(tmp_path, "x", method=("mhsac",), seeds=(0,), steps=6 * 40, eval_every=0)
+    Trainer(short).run()
+    with pytest.raises(ValueError, match="already holds a run.*--resume.*--overwrite"):
+        Trainer(short)
+    log = tmp_path / "x" / "mhsac" / "seed0" / "metrics.csv"
+    log.write_text("")  # as a crash may leave it
+    Trainer(dataclasses.replace(short, overwrite=True)).run()
+    steps = [int(r["step"]) for r in rows(log)]  # the header is back, and no old row is kept
+    assert steps == sorted(set(steps)) and steps[-1] == 6 * 40
+
+
 def test_layout_round_trips():
     perm, inv = layout(3, 4, 2)
     flat = perm.ravel()
