@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Every GPU measurement of a session, for the device machine (no network, Python 3.12 with JAX).
-#   bash bench/gpu_session.sh STAGE...     stages: wgpu wgpu-tests cpu smoke envs train
+#   bash bench/gpu_session.sh STAGE...     stages: wgpu wgpu-tests cpu smoke envs train scaling
 # Carried: .gl (Vulkan/EGL loader .debs), .bench (the mtlevy abi3 wheel, bench_wgpu binary,
 # libvulkan.so.1; only the wheel once the wgpu stage is done), .benchmw (mujoco 3.3.0, glfw and
 # pyopengl wheels for Meta-World's own envs), .gpu/gpu and one part .gpu/pK of the GPU wheels per call
@@ -36,6 +36,7 @@ for stage in "$@"; do
     envs) s=${ENVS_S:-540}  # the whole env benchmark's seconds: half for the MT10 sweep
           timeout $s python3 bench/bench_envs.py --device cuda --mw-python /tmp/mwpy --out "$OUT/envs.json" \
             --budget-s $((s / 2)) --total-s $((s - 20)) ${ENVS_SIZES:+--sizes $ENVS_SIZES} 2>&1 | tee "$OUT/envs.md" ;;
+    scaling) timeout ${SCALING_S:-540} python3 bench/bench_scaling.py --device cuda --json "$OUT/scaling.json" 2>&1 | tee "$OUT/scaling.md" ;;
     train) timeout ${TRAIN_S:-480} python3 bench/bench_train.py --device cuda --steps 200 --json "$OUT/train.json" 2>&1 | tee "$OUT/train.md" ;;
   esac
 done
