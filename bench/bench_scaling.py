@@ -25,8 +25,9 @@ import argparse
 import json
 import os
 import sys
-import time
 from pathlib import Path
+
+from bench_train import timed_steps, warm_trainer  # this folder's training benchmark
 
 os.environ.setdefault("XLA_PYTHON_CLIENT_PREALLOCATE", "false")  # MuJoCo Warp shares the GPUs
 os.environ["NCCL_NVLS_ENABLE"] = "0"  # no NVLink multicast
@@ -57,9 +58,7 @@ def parse():
 
 
 def run_case(args, env, mode, n_dev, steps):
-    import jax
-
-    from mtlevy.train import TrainConfig, Trainer
+    from mtlevy.train import TrainConfig
 
     tasks = 10 if env == "mt10" else 4
     quick = args.quick
@@ -90,18 +89,8 @@ def run_case(args, env, mode, n_dev, steps):
         progress=False,
         out=Path("/tmp/mtlevy-bench-scaling"),
     )
-    t0 = time.perf_counter()
-    tr = Trainer(cfg)
-    tr.obs = tr.reset_envs()
-    for _ in range(cfg.warmup_steps + 3):  # compiles the add-only and the update paths
-        tr.step()
-    jax.block_until_ready(tr.states)
-    setup = time.perf_counter() - t0
-    t = time.perf_counter()
-    for _ in range(steps):
-        tr.step()
-    jax.block_until_ready(tr.states)
-    wall = time.perf_counter() - t
+    tr, setup = warm_trainer(cfg, extra_steps=3)
+    wall, _ = timed_steps(tr, steps, sync=False)
     return {
         "mode": mode,
         "devices": n_dev,

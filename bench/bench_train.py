@@ -53,8 +53,39 @@ def cases(args):
     ]
 
 
+def warm_trainer(cfg, extra_steps: int):
+    """A Trainer of ``cfg`` stepped past its random-action warm-up (``extra_steps`` more), so the
+    add-only and the update paths are compiled; returns it and the seconds that took."""
+    import jax
+
+    from mtlevy.train import Trainer
+
+    t0 = time.perf_counter()
+    tr = Trainer(cfg)
+    tr.obs = tr.reset_envs()
+    for _ in range(cfg.warmup_steps + extra_steps):
+        tr.step()
+    jax.block_until_ready(tr.states)
+    return tr, time.perf_counter() - t0
+
+
+def timed_steps(tr, steps: int, sync: bool):
+    """Wall seconds of ``steps`` vector steps and the stage timers (``sync``: a device sync after
+    each stage, so the timers split the step exactly)."""
+    import jax
+
+    tr.sync = sync
+    for k in tr.timers:
+        tr.timers[k] = 0.0
+    t = time.perf_counter()
+    for _ in range(steps):
+        tr.step()
+    jax.block_until_ready(tr.states)
+    return time.perf_counter() - t, dict(tr.timers)
+
+
 def run_case(args, env, runs, ept, ups, batch, steps):
-    from mtlevy.train import TrainConfig, Trainer
+    from mtlevy.train import TrainConfig
 
     tasks = 10 if env == "mt10" else 4
     cfg = TrainConfig(
@@ -75,28 +106,9 @@ def run_case(args, env, runs, ept, ups, batch, steps):
         progress=False,
         out=Path("/tmp/mtlevy-bench"),
     )
-    t0 = time.perf_counter()
-    tr = Trainer(cfg)
-    tr.obs = tr.reset_envs()
-    for _ in range(cfg.warmup_steps + 5):  # compiles the add-only and the update paths
-        tr.step()
-    import jax
-
-    jax.block_until_ready(tr.states)
-    setup = time.perf_counter() - t0
-
-    def timed(sync):
-        tr.sync = sync
-        for k in tr.timers:
-            tr.timers[k] = 0.0
-        t = time.perf_counter()
-        for _ in range(steps):
-            tr.step()
-        jax.block_until_ready(tr.states)
-        return time.perf_counter() - t, dict(tr.timers)
-
-    wall, _ = timed(False)
-    wall_sync, timers = timed(True)
+    tr, setup = warm_trainer(cfg, extra_steps=5)
+    wall, _ = timed_steps(tr, steps, sync=False)
+    wall_sync, timers = timed_steps(tr, steps, sync=True)
     n_env = runs * cfg.envs_per_run
     total = sum(timers.values())
     return {
