@@ -21,6 +21,7 @@ import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 from jax.sharding import Mesh  # noqa: E402
 from jax.sharding import PartitionSpec as P  # noqa: E402
+from toy_job import toy_job  # noqa: E402
 
 from mtlevy import replay  # noqa: E402
 from mtlevy.agents import mhsac  # noqa: E402
@@ -28,27 +29,16 @@ from mtlevy.train import TrainConfig, Trainer  # noqa: E402
 
 
 def job_config(out: Path, **kw) -> TrainConfig:
-    base = dict(
+    schedule = dict(
         method=("mt-levy", "qmp"),  # QMP's selection is a per-run flag in the shared run axis
         seeds=(0, 1),
-        env="toy",
-        toy_tasks=3,
-        envs_per_task=2,
-        horizon=10,
-        hidden=(16, 16),
-        batch_size=24,
         warmup_steps=10,
         steps=6 * 30,
         log_every=6 * 10,
         eval_every=6 * 15,
         checkpoint_every=6 * 15,
-        eval_episodes=2,
-        progress=False,
-        plot=False,
-        out=out,
     )
-    base.update(kw)
-    return TrainConfig(**base)
+    return toy_job(out, **{**schedule, **kw})
 
 
 def data_parallel_update(out: Path) -> None:

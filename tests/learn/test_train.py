@@ -7,6 +7,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from toy_job import toy_job
 
 from mtlevy import checkpoint
 from mtlevy.metrics import TBWriter, read_events
@@ -14,28 +15,17 @@ from mtlevy.train import TrainConfig, Trainer, layout
 
 
 def cfg_for(tmp_path, name="run", **kw) -> TrainConfig:
-    base = dict(
+    schedule = dict(
         method=("mt-levy", "ez-greedy"),
         seeds=(0, 1),
-        env="toy",
-        toy_tasks=3,
-        envs_per_task=2,
-        horizon=10,
-        hidden=(16, 16),
-        batch_size=24,
         warmup_steps=20,
         steps=6 * 120,
         log_every=6 * 20,
         eval_every=6 * 60,
         checkpoint_every=6 * 60,
-        eval_episodes=2,
         ez_epsilon=0.2,
-        progress=False,
-        plot=False,
-        out=tmp_path / name,
     )
-    base.update(kw)
-    return TrainConfig(**base)
+    return toy_job(tmp_path / name, **{**schedule, **kw})
 
 
 def rows(path):
