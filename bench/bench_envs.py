@@ -28,18 +28,6 @@ import time
 os.environ.setdefault("XLA_PYTHON_CLIENT_PREALLOCATE", "false")
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
-MT10_NAMES = [
-    "reach-v3",
-    "push-v3",
-    "pick-place-v3",
-    "door-open-v3",
-    "drawer-open-v3",
-    "drawer-close-v3",
-    "button-press-topdown-v3",
-    "peg-insert-side-v3",
-    "window-open-v3",
-    "window-close-v3",
-]
 
 
 # ---------------------------------------------------------------------------- mtlevy (warp)
@@ -204,6 +192,8 @@ def _save(report: dict, path: str) -> None:
 
 
 def _run_metaworld(args, report: dict, timeout: float) -> None:
+    from mtlevy.envs import MT10_NAMES  # this interpreter has mtlevy; the worker gets the names
+
     py = args.mw_python or (
         os.path.join(ROOT, ".mwref", "bin", "python")
         if os.path.exists(os.path.join(ROOT, ".mwref", "bin", "python"))
@@ -328,6 +318,8 @@ def main() -> None:
     if not args.no_metaworld:  # before the per-task sweep, which the time budget may cut
         _run_metaworld(args, report, timeout=max(60.0, args.total_s - 60 - (time.perf_counter() - t_start)))
         _save(report, args.out)
+    from mtlevy.envs import MT10_NAMES
+
     print("== per task (one scene alone)", flush=True)
     for name in MT10_NAMES:
         report["per_task"][name] = []
