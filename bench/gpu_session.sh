@@ -11,11 +11,14 @@
 #   .bench    the mtlevy abi3 wheel, bench_wgpu (`cargo build --release --example bench_wgpu`), libvulkan.so.1
 #   .benchmw  mujoco 3.3.0, glfw and pyopengl for Meta-World's own envs (the `envs` stage's reference)
 #   .gl       the Vulkan/EGL loader .debs (device README)
-# The calls, back to back (the host goes back after ~30 s idle; /tmp outlives a call while it is held):
-#   1  carry .gl .bench .whl .gpu/p1 .gpu/gpu      bash bench/gpu_session.sh step-toy
-#   2  carry .gpu/p2 .gpu/gpu                      bash bench/gpu_session.sh
-#   3  carry .gpu/p3 .gpu/gpu                      bash bench/gpu_session.sh warmup smoke envs train step cache job
-# (wgpu, wgpu-tests, cpu, toy: the explorer and toy-env tables; curves: the reduced comparison.)
+# The calls, back to back (the host goes back after ~30 s idle; /tmp outlives a call while it is held).
+# The toy env and the learner need neither Warp nor Gymnasium, so the first two calls measure them
+# while the GPU wheels arrive:
+#   1  carry .gl .bench .whl .gpu/p1 .gpu/gpu   bash bench/gpu_session.sh step-toy
+#   2  carry .gl .benchmw .gpu/p2 .gpu/gpu      bash bench/gpu_session.sh toy
+#   3  carry .gl .gpu/p3 .gpu/gpu               bash bench/gpu_session.sh warmup smoke envs step cache
+#   4  carry .gl                                bash bench/gpu_session.sh train job curves
+# (wgpu, wgpu-tests, cpu: the explorer's tables; scaling: several GPUs.)
 # Results go to $OUT, packed at the end into results.tgz (and warpcache.tgz.N, the kernel cache).
 set -uo pipefail
 OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"

@@ -9,17 +9,33 @@ See `mtlevy.envs.types` for the array contract. `MT10Vector` (`mtlevy.envs.gym`)
 `gymnasium.make_vec`.
 """
 
+import importlib
+from typing import Any
+
 from mtlevy.tasks import MT10_ENV_IDS, MT10_TASKS
 
-from .gym import MT10Vector, register
-from .mt10 import MT10
-from .tasks import TASKS
-from .types import ACT_DIM, OBS_DIM, StepInfo, TaskSpec
-from .variations import mt10_variations
+from .types import ACT_DIM, GYM_ID, OBS_DIM, StepInfo, TaskSpec
+
+# The simulation (Warp, MuJoCo) and Gymnasium load on first use, so the toy env and the learner run
+# on a host without them.
+_LAZY = {"MT10": ".mt10", "MT10Vector": ".gym", "TASKS": ".tasks", "mt10_variations": ".variations"}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name], __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
-    "ACT_DIM", "MT10", "MT10_ENV_IDS", "MT10_TASKS", "MT10Vector", "OBS_DIM", "TASKS", "StepInfo",
+    "ACT_DIM", "GYM_ID", "MT10", "MT10_ENV_IDS", "MT10_TASKS", "MT10Vector", "OBS_DIM", "TASKS", "StepInfo",
     "TaskSpec", "mt10_variations",
 ]  # fmt: skip
 
-register()  # gymnasium.make_vec("mtlevy/MT10-v0", ...)
+try:  # gymnasium.make_vec("mtlevy/MT10-v0", ...); the entry point is a string, so nothing loads now
+    import gymnasium
+except ImportError:  # no Gymnasium, no registry to join
+    pass
+else:
+    if GYM_ID not in gymnasium.registry:
+        gymnasium.register(GYM_ID, vector_entry_point="mtlevy.envs.gym:make_vector")

@@ -39,7 +39,6 @@ from .mt10 import MT10
 from .tasks import TASKS
 from .types import ACT_DIM, FRAME_DIM, FRAME_SKIP, HAND_SPACE_HIGH, HAND_SPACE_LOW, OBS_DIM
 
-ENV_ID = "mtlevy/MT10-v0"
 _FINAL_INFO = ("success", "ee_to_obj", "obj_to_goal", "sim_blowup")  # about the finished step
 
 
@@ -209,9 +208,3 @@ def make_vector(num_envs: int = 1, envs_per_task=None, max_episode_steps: int | 
     if num_envs not in (1, total):
         raise ValueError(f"num_envs: {num_envs}, but envs_per_task={envs_per_task!r} gives {total} worlds")
     return MT10Vector(envs_per_task, **kwargs)
-
-
-def register() -> None:
-    """Registers ``mtlevy/MT10-v0`` with Gymnasium (once)."""
-    if ENV_ID not in gym.registry:
-        gym.register(ENV_ID, vector_entry_point=make_vector)
