@@ -13,12 +13,15 @@
 #   .gl       the Vulkan/EGL loader .debs (device README)
 # The calls, back to back (the host goes back after ~30 s idle; /tmp outlives a call while it is held).
 # The toy env and the learner need neither Warp nor Gymnasium, so the first two calls measure them
-# while the GPU wheels arrive:
-#   1  carry .gl .bench .whl .gpu/p1 .gpu/gpu   bash bench/gpu_session.sh step-toy
-#   2  carry .gl .benchmw .gpu/p2 .gpu/gpu      bash bench/gpu_session.sh toy
-#   3  carry .gl .gpu/p3 .gpu/gpu               bash bench/gpu_session.sh warmup smoke envs step cache
-#   4  carry .gl                                bash bench/gpu_session.sh train job curves
-# (wgpu, wgpu-tests, cpu: the explorer's tables; scaling: several GPUs.)
+# while the GPU wheels arrive. Seconds each took on an H200 on 2026-12-15 (a fresh host's start: 170 s):
+#   1  carry .gl .bench .whl .gpu/p1 .gpu/gpu     bash bench/gpu_session.sh step-toy               106 s
+#   2  carry .gl .benchmw .gpu/p2 .gpu/gpu        bash bench/gpu_session.sh toy                     72 s
+#   3  carry .gl .warpcache .gpu/p3 .gpu/gpu      bash bench/gpu_session.sh warmup smoke envs train cache
+#                                                 (without train: 200 s; warmup 90 s of it)
+#   4  carry .gl                                  bash bench/gpu_session.sh job curves   (CURVES_S + ~60 s)
+# .warpcache: the kernel cache a `cache` stage brought back (warpcache.tgz.*), which spares a fresh
+# host the compile. (Other stages: step, MT10's counted step; wgpu, wgpu-tests, cpu, the explorer's
+# tables; scaling, several GPUs.)
 # Results go to $OUT, packed at the end into results.tgz (and warpcache.tgz.N, the kernel cache).
 set -uo pipefail
 OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
@@ -26,6 +29,11 @@ export PYTHONUNBUFFERED=1 XLA_PYTHON_CLIENT_PREALLOCATE=false NCCL_NVLS_ENABLE=0
 for f in .gl/*.deb; do [ -f "$f" ] && dpkg -x "$f" /; done; ldconfig
 icd=/usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json
 [ -f $icd ] && export VK_DRIVER_FILES=$icd __EGL_VENDOR_LIBRARY_FILENAMES=/usr/local/nvidia/share/glvnd/egl_vendor.d/10_nvidia.json
+# Warp's kernel cache from an earlier host, if carried (the `cache` stage below makes it).
+if ls .warpcache/warpcache.tgz.* >/dev/null 2>&1 && [ ! -f /tmp/.warpcache-restored ]; then
+  mkdir -p ~/.cache/warp/1.19.0 && cat .warpcache/warpcache.tgz.* | tar -C ~/.cache/warp/1.19.0 -xzf - \
+    && touch /tmp/.warpcache-restored && echo "restored Warp's kernel cache"
+fi
 [ -f "$OUT/gpu.txt" ] || nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader | tee "$OUT/gpu.txt"
 # The small Python packages the host may lack: only those `pip show` does not find.
 if [ -d .whl ] && [ ! -f /tmp/extra/.done ]; then
@@ -66,7 +74,7 @@ job() {
   echo "resume exit $?"; tail -15 /tmp/job2.log
   mt train --out $d --resume --no-progress 2>&1 | tail -2  # a finished job: nothing changes
   cp /tmp/job1.log /tmp/job2.log $d/
-  tar -C /tmp -czf "$OUT/results-job.tgz" job
+  tar -C /tmp -czf "$OUT/results-job.tgz" --exclude="*.npz" job  # no checkpoints: $OUT takes 16 MB a file
 }
 
 # curves: the paper's comparison, reduced: MT-Lévy vs MHSAC vs QMP x 3 seeds, dense and sparse as two
@@ -86,7 +94,7 @@ curves() {
     mt plot /tmp/curves/$r 2>&1 | tail -1
     tail -1 /tmp/curves/$r/mt-levy/seed0/eval.csv | cut -c1-200
   done
-  tar -C /tmp -czf "$OUT/results-curves.tgz" curves
+  tar -C /tmp -czf "$OUT/results-curves.tgz" --exclude="*.npz" curves
 }
 
 for stage in "$@"; do
@@ -99,12 +107,12 @@ for stage in "$@"; do
     step-toy) timeout ${STEP_S:-120} python3 bench/bench_step.py --device cuda --env toy --runs 1 12 36 --json "$OUT/step_toy.json" 2>&1 | tee "$OUT/step_toy.md" ;;
     warmup) timeout ${WARMUP_S:-300} python3 tools/warp_warmup.py 2>&1 | tee "$OUT/warmup.txt" ;;
     smoke) timeout ${SMOKE_S:-300} python3 tools/gpu_smoke.py --steps 20 2>&1 | tee "$OUT/smoke.txt" ;;
-    step) timeout ${STEP_S:-80} python3 bench/bench_step.py --device cuda --env mt10 --runs ${STEP_RUNS:-1 12} --json "$OUT/step_mt10.json" 2>&1 | tee "$OUT/step_mt10.md" ;;
+    step) timeout ${STEP_S:-240} python3 bench/bench_step.py --device cuda --env mt10 --runs ${STEP_RUNS:-1 12 36} --json "$OUT/step_mt10.json" 2>&1 | tee "$OUT/step_mt10.md" ;;
     envs) s=${ENVS_S:-200}  # the whole env benchmark's seconds: half for the MT10 sweep
           mw=--mw-python=/tmp/mwpy; [ -d /tmp/mwsite/mujoco ] || mw=--no-metaworld
           timeout $s python3 bench/bench_envs.py --device cuda $mw --out "$OUT/envs.json" \
             --budget-s $((s / 2)) --total-s $((s - 20)) --sizes ${ENVS_SIZES:-1 16 256 4096} 2>&1 | tee "$OUT/envs.md" ;;
-    train) timeout ${TRAIN_S:-170} python3 bench/bench_train.py --device cuda --env mt10 --steps 100 --runs ${TRAIN_RUNS:-1 12 36} --json "$OUT/train_mt10.json" 2>&1 | tee "$OUT/train_mt10.md" ;;
+    train) timeout ${TRAIN_S:-300} python3 bench/bench_train.py --device cuda --env mt10 --steps 100 --runs ${TRAIN_RUNS:-1 12 36} --json "$OUT/train_mt10.json" 2>&1 | tee "$OUT/train_mt10.md" ;;
     job) job 2>&1 | tee "$OUT/job.txt" & JOB_PID=$! ;;  # runs beside the curves
     curves) curves 2>&1 | tee "$OUT/curves.txt"; [ -n "${JOB_PID:-}" ] && wait $JOB_PID ;;
     scaling) timeout ${SCALING_S:-540} python3 bench/bench_scaling.py --device cuda --json "$OUT/scaling.json" 2>&1 | tee "$OUT/scaling.md" ;;

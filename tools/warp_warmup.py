@@ -13,7 +13,7 @@ import sys
 import time
 
 CHILD = """
-import sys, time, numpy as np
+import os, sys, time, numpy as np
 from mtlevy.envs import MT10
 t = time.perf_counter()
 env = MT10(envs_per_task={{{task!r}: 1}}, device={device!r})
@@ -21,6 +21,7 @@ env.reset()
 env.step(np.zeros((1, 4), np.float32))  # compiles, then captures the step
 env.step(np.zeros((1, 4), np.float32))
 print(f"{task:24s} {{time.perf_counter() - t:6.1f}} s  {{env.step_mode}}", flush=True)
+os._exit(0)  # the cache is written; skip teardown, where a native thread aborted 4 of 10 children on an H200
 """
 
 

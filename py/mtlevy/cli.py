@@ -77,6 +77,10 @@ def _run_train(cfg, given: set[str] | None) -> None:
     """Runs the job ``cfg``; ``given``: the flags set on the command line (what ``--resume`` checks)."""
     import jax
 
+    from mtlevy.train import format_summary, job_config
+    from mtlevy.train import train as run
+
+    cfg = job_config(cfg, given)  # with --resume, the saved job's settings (its device among them)
     os.environ.setdefault("XLA_PYTHON_CLIENT_PREALLOCATE", "false")  # MuJoCo Warp shares the GPU
     os.environ.setdefault("NCCL_NVLS_ENABLE", "0")  # no NVLink multicast (NCCL under shard="envs")
     if cfg.verbose:
@@ -85,9 +89,6 @@ def _run_train(cfg, given: set[str] | None) -> None:
         jax.config.update("jax_platforms", "cpu")
     if cfg.distributed:  # coordinator, process count and id from the environment (or a cluster)
         jax.distributed.initialize()
-    from mtlevy.train import format_summary
-    from mtlevy.train import train as run
-
     print(format_summary(run(cfg, given=given)))
 
 

@@ -139,3 +139,26 @@ def test_wall_time_carries_across_a_resume(tmp_path):
     assert times[: len(before)] == before and len(times) > len(before)
     assert times == sorted(times) and times[len(before)] >= before[-1]
     assert "wall time" in (out / "summary.txt").read_text()
+
+
+def test_resume_runs_on_the_saved_jobs_device(whole, tmp_path, monkeypatch):
+    # `--out X --resume` of a CUDA job gives no --device: the CLI's default (cpu) must not pin JAX to
+    # the CPU before the saved config is read (on the GPU host this failed with "no gpu device").
+    import json
+    import shutil
+
+    import jax
+
+    import mtlevy.train
+    from mtlevy import cli
+
+    out = tmp_path / "job"
+    shutil.copytree(whole, out)
+    saved = json.loads((out / "config.json").read_text())
+    (out / "config.json").write_text(json.dumps(dict(saved, device="cuda")))
+    pinned, ran = [], []
+    monkeypatch.setattr(jax.config, "update", lambda name, value: pinned.append((name, value)))
+    monkeypatch.setattr(mtlevy.train, "train", lambda cfg, given=None: ran.append(cfg) or {})
+    monkeypatch.setattr(mtlevy.train, "format_summary", lambda summary: "")
+    cli._train_cli(["--out", str(out), "--resume"])
+    assert [c.device for c in ran] == ["cuda"] and ("jax_platforms", "cpu") not in pinned
