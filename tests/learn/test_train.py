@@ -335,3 +335,24 @@ def test_summary_names_every_task_in_full_and_reports_key_states():
     # mean over tasks with episodes: mhsac (0.1+0.3+0.5)/3 = 0.3, ...; mt-levy over its two tasks
     assert rows["mhsac"][-3:] == ["0.3000", "0.4000", "0.5000"]
     assert rows["mt-levy"][-3:] == ["0.3000", "0.3000", "0.3000"]
+
+
+def test_a_toy_job_needs_neither_warp_nor_gymnasium(tmp_path):
+    # The GPU host measures the learner on the toy env before the simulation's wheels are there:
+    # the CLI, its toy job and its summary must not import Warp, MuJoCo or Gymnasium.
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "for m in ('warp', 'mujoco', 'mujoco_warp', 'gymnasium'): sys.modules[m] = None  # import fails\n"
+        "from mtlevy.cli import main\n"
+        "sys.argv = ['mtlevy', 'train', '--env', 'toy', '--toy-tasks', '2', '--hidden', '8', '8',\n"
+        "            '--steps', '80', '--warmup-steps', '10', '--eval-every', '40', '--eval-episodes', '1',\n"
+        f"            '--no-progress', '--no-plot', '--out', {str(tmp_path / 'job')!r}]\n"
+        "main()\n"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
+                       env={**__import__("os").environ, "JAX_PLATFORMS": "cpu"})  # fmt: skip
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "final evaluation success" in r.stdout
