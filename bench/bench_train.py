@@ -41,6 +41,9 @@ def parse():
         "--runs", type=int, nargs="*", default=None, help="vmapped runs per case (default 1 6 12 36)"
     )
     p.add_argument("--many-envs", action="store_true", help="also the 32 envs/task, 4 updates/step cases")
+    p.add_argument(
+        "--update-first", action="store_true", help="updates before the replay add (TrainConfig.update_first)"
+    )
     p.add_argument("--json", type=Path, default=None, help="also write the results here")
     return p.parse_args()
 
@@ -99,6 +102,7 @@ def run_case(args, env, runs, ept, ups, batch, steps):
         steps=10**9,
         warmup_steps=5,
         updates_per_step=ups,
+        update_first=args.update_first,
         batch_size=batch,
         replay_capacity=1_000_000,
         eval_every=0,
@@ -140,7 +144,8 @@ def main():
     card = getattr(dev, "device_kind", str(dev))
     py = platform.python_version()
     print(f"device: {card} ({dev.platform}); jax {jax.__version__}; python {py}; env {env}")
-    print(f"timed: {steps} vector steps per case, method {args.method}\n", flush=True)
+    order = "update first" if args.update_first else "add, then update"
+    print(f"timed: {steps} vector steps per case, method {args.method}, {order}\n", flush=True)
     from mtlevy.train import TIMERS
 
     print("| case | runs | ms/step | env steps/s | updates/s | " + " | ".join(TIMERS) + " |")
@@ -162,7 +167,16 @@ def main():
         )
         if args.json:  # after every case: a time limit keeps the finished ones
             args.json.write_text(
-                json.dumps({"device": card, "env": env, "steps": steps, "results": results}, indent=2)
+                json.dumps(
+                    {
+                        "device": card,
+                        "env": env,
+                        "steps": steps,
+                        "update_first": args.update_first,
+                        "results": results,
+                    },
+                    indent=2,
+                )  # fmt: skip
             )
     return 0 if results else 1
 

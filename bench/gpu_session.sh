@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Every GPU measurement of a session, on the device machine (no network; Python 3.12 with JAX and optax).
 #   bash bench/gpu_session.sh STAGE...
-#   stages: wgpu wgpu-tests cpu toy step-toy warmup smoke envs train step job curves cache
+#   stages: wgpu wgpu-tests cpu toy step-toy warmup smoke envs train train-first step job curves cache
 #   (each bounded by a timeout)
 # Carried (ignored folders, made here):
 #   .gpu/p1 .gpu/p2 .gpu/p3 .gpu/gpu  the GPU wheels: `../shared/gpu/stage .gpu` (one part per call; the
@@ -18,7 +18,8 @@
 #   2  carry .gl .benchmw .gpu/p2 .gpu/gpu        bash bench/gpu_session.sh toy                     72 s
 #   3  carry .gl .warpcache .gpu/p3 .gpu/gpu      bash bench/gpu_session.sh warmup smoke envs train cache
 #                                                 (without train: 200 s; warmup 90 s of it)
-#   4  carry .gl                                  bash bench/gpu_session.sh job curves   (CURVES_S + ~60 s)
+#   4  carry .gl                                  bash bench/gpu_session.sh train-first job curves
+#                                                 (train-first ~250 s, job + curves CURVES_S + ~60 s: CURVES_S=250)
 # .warpcache: the kernel cache a `cache` stage brought back (warpcache.tgz.*), which spares a fresh
 # host the compile. (Other stages: step, MT10's counted step; wgpu, wgpu-tests, cpu, the explorer's
 # tables; scaling, several GPUs.)
@@ -113,6 +114,8 @@ for stage in "$@"; do
           timeout $s python3 bench/bench_envs.py --device cuda $mw --out "$OUT/envs.json" \
             --budget-s $((s / 2)) --total-s $((s - 20)) --sizes ${ENVS_SIZES:-1 16 256 4096} 2>&1 | tee "$OUT/envs.md" ;;
     train) timeout ${TRAIN_S:-300} python3 bench/bench_train.py --device cuda --env mt10 --steps 100 --runs ${TRAIN_RUNS:-1 12 36} --json "$OUT/train_mt10.json" 2>&1 | tee "$OUT/train_mt10.md" ;;
+    train-first) timeout ${TRAIN_S:-300} python3 bench/bench_train.py --device cuda --env mt10 --steps 100 --update-first \
+            --runs ${TRAIN_RUNS:-1 12 36} --json "$OUT/train_mt10_first.json" 2>&1 | tee "$OUT/train_mt10_first.md" ;;
     job) job 2>&1 | tee "$OUT/job.txt" & JOB_PID=$! ;;  # runs beside the curves
     curves) curves 2>&1 | tee "$OUT/curves.txt"; [ -n "${JOB_PID:-}" ] && wait $JOB_PID ;;
     scaling) timeout ${SCALING_S:-540} python3 bench/bench_scaling.py --device cuda --json "$OUT/scaling.json" 2>&1 | tee "$OUT/scaling.md" ;;

@@ -45,7 +45,7 @@ class StepCounter(contextlib.AbstractContextManager):
 
     def __enter__(self):
         tr = self.trainer
-        for name in ("_act", "_to_host", "_eval_act"):
+        for name in ("_act", "_to_host", "_eval_act", "_update", "_add"):
             self._patch(tr, name, "dispatches")
         for n in list(tr._learn):
             self._patch(tr._learn, n, "dispatches")

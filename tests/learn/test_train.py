@@ -109,6 +109,7 @@ def test_mt10_resume_continues_exactly(tmp_path):
         (dict(steps=3), "steps"),
         (dict(envs_per_task=0), "envs_per_task"),
         (dict(resume=True), "resume: .* holds no run to resume"),
+        (dict(update_first=True, warmup_steps=0), "update_first: needs warmup_steps >= 1"),
     ],
 )
 def test_bad_configs_fail_clearly(tmp_path, change, message):

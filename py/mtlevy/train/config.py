@@ -52,6 +52,10 @@ class TrainConfig:
     """Rows per gradient update, all tasks together (equal per task); None: 128 x T."""
     updates_per_step: int = 1
     """Gradient updates per vector step (run in one lax.scan)."""
+    update_first: bool = False
+    """Each vector step's updates sample the replay before the step's transitions are added, so the
+    learner runs while the envs step (beside the simulation on a GPU, or on other CPU cores); off:
+    the authors' order, add then update (the batch may then draw the newest transition)."""
     warmup_steps: int = 1000
     """Vector steps of uniform random actions before the first update."""
     replay_capacity: int = 1_000_000
@@ -162,6 +166,9 @@ class TrainConfig:
         for name in ("warmup_steps", "eval_every", "checkpoint_every"):
             if getattr(self, name) < 0:
                 raise ValueError(f"{name}: must be >= 0, got {getattr(self, name)}")
+        if self.update_first and self.warmup_steps < 1:
+            raise ValueError("update_first: needs warmup_steps >= 1 (its first update samples the replay "
+                             "before that step's transitions are added)")  # fmt: skip
         if self.steps < self.envs_per_run:
             raise ValueError(
                 f"steps: {self.steps} is less than one vector step ({self.envs_per_run} envs per run)"

@@ -61,10 +61,12 @@ class Trainer:
         self.runs = self.methods.runs
         self.qmp = place.put(self.methods.qmp, place.run_spec)
         self.states = init_states(self.sac_cfg, place, run_seeds, env_task.size)
-        self._act, self._learn, self._eval_act, self._to_host = build_step_fns(
+        fns = build_step_fns(
             self.sac_cfg, place, any_qmp=bool(self.methods.qmp.any()), qmp_score=cfg.qmp_score,
             updates_per_step=cfg.updates_per_step,
         )  # fmt: skip
+        self._act, self._learn, self._update, self._add = fns.act, fns.learn, fns.update, fns.add
+        self._eval_act, self._to_host = fns.eval_act, fns.to_host
 
         # the host's state
         self.t = 0  # vector steps done
@@ -93,15 +95,21 @@ class Trainer:
             s.sac.actor, s.sac.critic, s.key, s.prev_act, self.obs, decisions, self.qmp
         )
         self.states = s._replace(key=key, prev_act=prev_act)
+        n_up = cfg.updates_per_step if self.t >= cfg.warmup_steps else 0
+        early = cfg.update_first and n_up
+        if early:  # dispatched before the simulation and independent of it: the two run together
+            self.states, self.last_info = self._update(self.states)
         self._wait(act)
         t2 = clock()
         packed = self.env.step_packed(act)  # every output of the step in one array (envs.types.unpack)
         host = place.rows_to_run_order(jax.device_get(self._to_host(packed)))  # the one device -> host read
         t3 = clock()
-        n_up = cfg.updates_per_step if self.t >= cfg.warmup_steps else 0
-        self.states, learned, self.obs = self._learn[n_up](self.states, self.obs, packed)
-        if n_up:
-            self.last_info = learned
+        if early:
+            self.states, self.obs = self._add(self.states, self.obs, packed)
+        else:
+            self.states, learned, self.obs = self._learn[n_up](self.states, self.obs, packed)
+            if n_up:
+                self.last_info = learned
         self._wait(self.states)
         t4 = clock()
         self.methods.record_episodes(*self.episodes.record(host))

@@ -73,23 +73,38 @@ def act(actor, critic, key, prev_act, obs_sim, decisions, qmp, *, sac_cfg, perm,
     return key, a, a.reshape(-1, sac_cfg.act_dim)[inv]
 
 
-def learn(states, obs_sim, packed, *, sac_cfg, perm, dp, n_updates):
+def add(states, obs_sim, packed, *, sac_cfg, perm):
     """The step's transitions (``packed``: the env's step, :func:`mtlevy.envs.types.unpack`) into the
-    replay, then ``n_updates`` updates: ``(states, info, the next observation)``."""
+    replay: ``(states, the next observation)``."""
     step = unpack(packed, sac_cfg.obs_dim)
     obs, nxt = obs_sim[perm], step["final_obs"][perm]
     rew, done = step["reward"][perm], step["terminated"][perm]
 
     def one(s, o, r, no, d):
-        buf = replay.add(s.buf, o, s.prev_act, r, no, d)
-        sac, info, key = s.sac, {}, s.key
-        if n_updates:
-            key, k = jax.random.split(key)
-            sac, info = mhsac.update_many(sac_cfg, sac, buf, k, n_updates, axis_name=dp)
-        return s._replace(sac=sac, buf=buf, key=key), info
+        return s._replace(buf=replay.add(s.buf, o, s.prev_act, r, no, d))
 
-    states, info = jax.vmap(one)(states, obs, rew, nxt, done)
-    return states, info, step["obs"]
+    return jax.vmap(one)(states, obs, rew, nxt, done), step["obs"]
+
+
+def update(states, *, sac_cfg, dp, n_updates):
+    """``n_updates`` updates of every run from its replay: ``(states, info)``."""
+
+    def one(s):
+        key, k = jax.random.split(s.key)
+        sac, info = mhsac.update_many(sac_cfg, s.sac, s.buf, k, n_updates, axis_name=dp)
+        return s._replace(sac=sac, key=key), info
+
+    return jax.vmap(one)(states)
+
+
+def learn(states, obs_sim, packed, *, sac_cfg, perm, dp, n_updates):
+    """The authors' order: :func:`add`, then ``n_updates`` updates: ``(states, info, the next
+    observation)``."""
+    states, next_obs = add(states, obs_sim, packed, sac_cfg=sac_cfg, perm=perm)
+    if not n_updates:
+        return states, {}, next_obs
+    states, info = update(states, sac_cfg=sac_cfg, dp=dp, n_updates=n_updates)
+    return states, info, next_obs
 
 
 def eval_act(states, obs_sim, *, sac_cfg, perm, inv, env_task):
@@ -114,6 +129,8 @@ class StepFns(NamedTuple):
     # key and prev_act
     learn: dict[int, Callable]  # n_updates (0: the warm-up's add only) -> (states, obs, packed) ->
     # (states, info, next obs); donates states
+    update: Callable  # (states) -> (states, info): the updates alone (update_first); donates states
+    add: Callable  # (states, obs, packed) -> (states, next obs): the replay add alone; donates states
     eval_act: Callable  # (states, obs) -> act
     to_host: Callable  # (packed) -> rows
 
@@ -152,6 +169,14 @@ def build_step_fns(
             )
             for n in (0, updates_per_step)
         },
+        update=jax.jit(
+            shard(partial(update, sac_cfg=sac_cfg, dp=dp, n_updates=updates_per_step), (st,), (st, run)),
+            donate_argnums=0,
+        ),
+        add=jax.jit(
+            shard(partial(add, sac_cfg=sac_cfg, perm=maps["perm"]), (st, sim, sim), (st, sim)),
+            donate_argnums=0,
+        ),  # fmt: skip
         eval_act=jax.jit(shard(eval_fn, (st, sim), sim)),
         to_host=jax.jit(shard(host_fn, (sim,), rows)),
     )
