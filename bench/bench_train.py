@@ -176,7 +176,7 @@ def main():
                         "results": results,
                     },
                     indent=2,
-                )  # fmt: skip
+                )
             )
     return 0 if results else 1
 

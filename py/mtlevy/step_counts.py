@@ -31,24 +31,14 @@ class StepCounter(contextlib.AbstractContextManager):
         return counted
 
     def _patch(self, obj, name: str, what: str) -> None:
-        get, put = (
-            (obj.__getitem__, obj.__setitem__)
-            if isinstance(obj, dict)
-            else (
-                lambda n: getattr(obj, n),
-                lambda n, v: setattr(obj, n, v),
-            )
-        )
-        orig = get(name)
-        put(name, self._count(orig, what))
-        self._undo.append((put, name, orig))
+        orig = getattr(obj, name)
+        setattr(obj, name, self._count(orig, what))
+        self._undo.append((obj, name, orig))
 
     def __enter__(self):
         tr = self.trainer
-        for name in ("_act", "_to_host", "_eval_act", "_update", "_add"):
+        for name in ("_act", "_learn", "_update", "_add", "_to_host", "_eval_act"):
             self._patch(tr, name, "dispatches")
-        for n in list(tr._learn):
-            self._patch(tr._learn, n, "dispatches")
         for env in tr.envs:
             self._patch(env, "step_packed", "env_steps")
         self._patch(jax, "device_put", "h2d")
@@ -59,8 +49,8 @@ class StepCounter(contextlib.AbstractContextManager):
 
     def __exit__(self, *exc):
         self._guard.__exit__(*exc)
-        for put, name, orig in reversed(self._undo):
-            put(name, orig)
+        for obj, name, orig in reversed(self._undo):
+            setattr(obj, name, orig)
         self._undo.clear()
         return False
 

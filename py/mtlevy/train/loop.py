@@ -95,21 +95,18 @@ class Trainer:
             s.sac.actor, s.sac.critic, s.key, s.prev_act, self.obs, decisions, self.qmp
         )
         self.states = s._replace(key=key, prev_act=prev_act)
-        n_up = cfg.updates_per_step if self.t >= cfg.warmup_steps else 0
-        early = cfg.update_first and n_up
-        if early:  # dispatched before the simulation and independent of it: the two run together
+        learning = self.t >= cfg.warmup_steps
+        if learning and cfg.update_first:  # dispatched before the simulation, independent of it
             self.states, self.last_info = self._update(self.states)
         self._wait(act)
         t2 = clock()
         packed = self.env.step_packed(act)  # every output of the step in one array (envs.types.unpack)
         host = place.rows_to_run_order(jax.device_get(self._to_host(packed)))  # the one device -> host read
         t3 = clock()
-        if early:
+        if learning and not cfg.update_first:
+            self.states, self.last_info, self.obs = self._learn(self.states, self.obs, packed)
+        else:  # the warm-up's steps, or the update went first
             self.states, self.obs = self._add(self.states, self.obs, packed)
-        else:
-            self.states, learned, self.obs = self._learn[n_up](self.states, self.obs, packed)
-            if n_up:
-                self.last_info = learned
         self._wait(self.states)
         t4 = clock()
         self.methods.record_episodes(*self.episodes.record(host))

@@ -101,8 +101,6 @@ def learn(states, obs_sim, packed, *, sac_cfg, perm, dp, n_updates):
     """The authors' order: :func:`add`, then ``n_updates`` updates: ``(states, info, the next
     observation)``."""
     states, next_obs = add(states, obs_sim, packed, sac_cfg=sac_cfg, perm=perm)
-    if not n_updates:
-        return states, {}, next_obs
     states, info = update(states, sac_cfg=sac_cfg, dp=dp, n_updates=n_updates)
     return states, info, next_obs
 
@@ -127,10 +125,10 @@ class StepFns(NamedTuple):
 
     act: Callable  # (actor, critic, key, prev_act, obs, decisions, qmp) -> (key, prev_act, act); donates
     # key and prev_act
-    learn: dict[int, Callable]  # n_updates (0: the warm-up's add only) -> (states, obs, packed) ->
-    # (states, info, next obs); donates states
+    learn: Callable  # (states, obs, packed) -> (states, info, next obs): add, then update; donates states
     update: Callable  # (states) -> (states, info): the updates alone (update_first); donates states
-    add: Callable  # (states, obs, packed) -> (states, next obs): the replay add alone; donates states
+    add: Callable  # (states, obs, packed) -> (states, next obs): the add alone (warm-up, update_first);
+    # donates states
     eval_act: Callable  # (states, obs) -> act
     to_host: Callable  # (packed) -> rows
 
@@ -163,12 +161,10 @@ def build_step_fns(
             shard(act_fn, (nets, nets, key, prev, sim, rows, run), (key, prev, sim)), donate_argnums=(2, 3)
         ),
         # learning info: per run (sharded like the runs), or pmean'd over a data-parallel run's shards
-        learn={
-            n: jax.jit(
-                shard(partial(learn_fn, n_updates=n), (st, sim, sim), (st, run, sim)), donate_argnums=0
-            )
-            for n in (0, updates_per_step)
-        },
+        learn=jax.jit(
+            shard(partial(learn_fn, n_updates=updates_per_step), (st, sim, sim), (st, run, sim)),
+            donate_argnums=0,
+        ),
         update=jax.jit(
             shard(partial(update, sac_cfg=sac_cfg, dp=dp, n_updates=updates_per_step), (st,), (st, run)),
             donate_argnums=0,
@@ -176,7 +172,7 @@ def build_step_fns(
         add=jax.jit(
             shard(partial(add, sac_cfg=sac_cfg, perm=maps["perm"]), (st, sim, sim), (st, sim)),
             donate_argnums=0,
-        ),  # fmt: skip
+        ),
         eval_act=jax.jit(shard(eval_fn, (st, sim), sim)),
         to_host=jax.jit(shard(host_fn, (sim,), rows)),
     )
