@@ -77,8 +77,7 @@ def _run_train(cfg, given: set[str] | None) -> None:
     """Runs the job ``cfg``; ``given``: the flags set on the command line (what ``--resume`` checks)."""
     import jax
 
-    from mtlevy.train import format_summary, job_config
-    from mtlevy.train import train as run
+    from mtlevy.train import Trainer, format_summary, job_config
 
     cfg = job_config(cfg, given)  # with --resume, the saved job's settings (its device among them)
     os.environ.setdefault("XLA_PYTHON_CLIENT_PREALLOCATE", "false")  # MuJoCo Warp shares the GPU
@@ -89,7 +88,7 @@ def _run_train(cfg, given: set[str] | None) -> None:
         jax.config.update("jax_platforms", "cpu")
     if cfg.distributed:  # coordinator, process count and id from the environment (or a cluster)
         jax.distributed.initialize()
-    print(format_summary(run(cfg, given=given)))
+    print(format_summary(Trainer(cfg).run()))
 
 
 def _train_cli(args: list[str]) -> None:

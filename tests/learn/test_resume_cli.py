@@ -146,6 +146,7 @@ def test_resume_runs_on_the_saved_jobs_device(whole, tmp_path, monkeypatch):
     # the CPU before the saved config is read (on the GPU host this failed with "no gpu device").
     import json
     import shutil
+    from types import SimpleNamespace
 
     import jax
 
@@ -158,7 +159,7 @@ def test_resume_runs_on_the_saved_jobs_device(whole, tmp_path, monkeypatch):
     (out / "config.json").write_text(json.dumps(dict(saved, device="cuda")))
     pinned, ran = [], []
     monkeypatch.setattr(jax.config, "update", lambda name, value: pinned.append((name, value)))
-    monkeypatch.setattr(mtlevy.train, "train", lambda cfg, given=None: ran.append(cfg) or {})
+    monkeypatch.setattr(mtlevy.train, "Trainer", lambda cfg: ran.append(cfg) or SimpleNamespace(run=dict))
     monkeypatch.setattr(mtlevy.train, "format_summary", lambda summary: "")
     cli._train_cli(["--out", str(out), "--resume"])
     assert [c.device for c in ran] == ["cuda"] and ("jax_platforms", "cpu") not in pinned
