@@ -267,6 +267,8 @@ def main() -> None:
         print(json.dumps(mw_worker(json.loads(args.mw_worker))))
         return
 
+    import mtlevy  # noqa: F401  (before the GPU starts: it sets CUDA_DEVICE_MAX_CONNECTIONS)
+
     t_start = time.perf_counter()
     if args.quick:
         sizes, task_sizes, steps, warmup = args.sizes or [1, 4], args.task_sizes or [4], args.steps or 5, 2
@@ -282,6 +284,7 @@ def main() -> None:
         "mt10": [],
         "per_task": {},
         "metaworld": None,
+        "cuda_device_max_connections": os.environ.get("CUDA_DEVICE_MAX_CONNECTIONS"),
     }
     try:
         import warp as wp
@@ -294,7 +297,9 @@ def main() -> None:
     def over_budget() -> bool:
         return time.perf_counter() - t_start > args.budget_s
 
-    print(f"== mtlevy MT10 on {args.device} ({report['device_name']}), one step = 5 physics steps")
+    conn = report["cuda_device_max_connections"]
+    print(f"== mtlevy MT10 on {args.device} ({report['device_name']}), one step = 5 physics steps, "
+          f"CUDA_DEVICE_MAX_CONNECTIONS={conn}")  # fmt: skip
     head = f"{'envs/task':>9} {'N':>7} {'env steps/s':>13} {'latency ms':>11} {'build s':>8} {'warmup s':>9}"
     print(head + "  mode", flush=True)
     for e in sizes:

@@ -44,6 +44,10 @@ def parse():
     p.add_argument(
         "--update-first", action="store_true", help="updates before the replay add (TrainConfig.update_first)"
     )
+    p.add_argument(
+        "--precision", default=None,
+        help="jax_default_matmul_precision: float32, bfloat16, ... (default: JAX's, TF32 on recent GPUs)",
+    )  # fmt: skip
     p.add_argument("--json", type=Path, default=None, help="also write the results here")
     return p.parse_args()
 
@@ -135,17 +139,24 @@ def main():
     args = parse()
     import jax
 
+    import mtlevy  # noqa: F401  (before the GPU starts: it sets CUDA_DEVICE_MAX_CONNECTIONS)
+
     if args.device == "cpu":
         jax.config.update("jax_platforms", "cpu")
+    if args.precision:
+        jax.config.update("jax_default_matmul_precision", args.precision)
 
     env = args.env or ("mt10" if args.device == "cuda" else "toy")
     steps = args.steps or (30 if args.quick else 300)
     dev = jax.devices()[0]
     card = getattr(dev, "device_kind", str(dev))
     py = platform.python_version()
-    print(f"device: {card} ({dev.platform}); jax {jax.__version__}; python {py}; env {env}")
+    conn = os.environ.get("CUDA_DEVICE_MAX_CONNECTIONS")
+    print(f"device: {card} ({dev.platform}); jax {jax.__version__}; python {py}; env {env}; "
+          f"CUDA_DEVICE_MAX_CONNECTIONS={conn}")  # fmt: skip
     order = "update first" if args.update_first else "add, then update"
-    print(f"timed: {steps} vector steps per case, method {args.method}, {order}\n", flush=True)
+    prec = args.precision or "JAX's default"
+    print(f"timed: {steps} vector steps per case, method {args.method}, {order}, matmuls {prec}\n")
     from mtlevy.train import TIMERS
 
     print("| case | runs | ms/step | env steps/s | updates/s | " + " | ".join(TIMERS) + " |")
@@ -173,6 +184,7 @@ def main():
                         "env": env,
                         "steps": steps,
                         "update_first": args.update_first,
+                        "precision": args.precision,
                         "results": results,
                     },
                     indent=2,

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Every GPU measurement of a session, on the device machine (no network; Python 3.12 with JAX and optax).
 #   bash bench/gpu_session.sh STAGE...
-#   stages: wgpu wgpu-tests cpu toy step-toy warmup smoke envs train train-first step job curves cache
+#   stages: wgpu wgpu-tests cpu toy step-toy stages stages-xla warmup smoke envs conn train train-first
+#           train-bf16 step job curves cache
 #   (each bounded by a timeout)
 # Carried (ignored folders, made here):
 #   .gpu/p1 .gpu/p2 .gpu/p3 .gpu/gpu  the GPU wheels: `../shared/gpu/stage .gpu` (one part per call; the
@@ -13,13 +14,14 @@
 #   .gl       the Vulkan/EGL loader .debs (device README)
 # The calls, back to back (the host goes back after ~30 s idle; /tmp outlives a call while it is held).
 # The toy env and the learner need neither Warp nor Gymnasium, so the first two calls measure them
-# while the GPU wheels arrive. Seconds each took on an H200 on 2026-12-15 (a fresh host's start: 170 s):
+# while the GPU wheels arrive. The first session's calls (an H200, 2026-12-15; a fresh host's start: 170 s):
 #   1  carry .gl .bench .whl .gpu/p1 .gpu/gpu     bash bench/gpu_session.sh step-toy               106 s
 #   2  carry .gl .benchmw .gpu/p2 .gpu/gpu        bash bench/gpu_session.sh toy                     72 s
 #   3  carry .gl .warpcache .gpu/p3 .gpu/gpu      bash bench/gpu_session.sh warmup smoke envs train cache
 #                                                 (without train: 200 s; warmup 90 s of it)
 #   4  carry .gl                                  bash bench/gpu_session.sh train-first job curves
 #                                                 (train-first ~250 s, job + curves CURVES_S + ~60 s: CURVES_S=250)
+# The second session's: 1 stages; 2 stages-xla; 3 smoke conn train; 4 train-first train-bf16 job.
 # .warpcache: the kernel cache a `cache` stage brought back (warpcache.tgz.*), which spares a fresh
 # host the compile. (Other stages: step, MT10's counted step; wgpu, wgpu-tests, cpu, the explorer's
 # tables; scaling, several GPUs.)
@@ -27,6 +29,7 @@
 set -uo pipefail
 OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
 export PYTHONUNBUFFERED=1 XLA_PYTHON_CLIENT_PREALLOCATE=false NCCL_NVLS_ENABLE=0
+export JAX_COMPILATION_CACHE_DIR=/tmp/jaxcache  # a later stage or call of the same host skips the compile
 for f in .gl/*.deb; do [ -f "$f" ] && dpkg -x "$f" /; done; ldconfig
 icd=/usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json
 [ -f $icd ] && export VK_DRIVER_FILES=$icd __EGL_VENDOR_LIBRARY_FILENAMES=/usr/local/nvidia/share/glvnd/egl_vendor.d/10_nvidia.json
@@ -114,6 +117,20 @@ for stage in "$@"; do
           timeout $s python3 bench/bench_envs.py --device cuda $mw --out "$OUT/envs.json" \
             --budget-s $((s / 2)) --total-s $((s - 20)) --sizes ${ENVS_SIZES:-1 16 256 4096} 2>&1 | tee "$OUT/envs.md" ;;
     train) timeout ${TRAIN_S:-300} python3 bench/bench_train.py --device cuda --env mt10 --steps 100 --runs ${TRAIN_RUNS:-1 12 36} --json "$OUT/train_mt10.json" 2>&1 | tee "$OUT/train_mt10.md" ;;
+    stages) timeout ${STAGES_S:-300} python3 bench/bench_stages.py --device cuda --precision default float32 bfloat16 \
+            --json "$OUT/stages.json" 2>&1 | tee "$OUT/stages.md" ;;
+    stages-xla) i=0  # XLA options that might cut the learner's launch cost (command buffers = CUDA graphs)
+          for f in --xla_gpu_enable_command_buffer= --xla_gpu_graph_min_graph_size=1; do
+            i=$((i + 1))
+            XLA_FLAGS=$f timeout 150 python3 bench/bench_stages.py --device cuda --runs 1 36 \
+              --json "$OUT/stages_xla$i.json" 2>&1 | tail -3
+          done | tee "$OUT/stages_xla.md" ;;
+    conn) for c in 8 32; do  # the ten scenes' streams on CUDA's default 8 work queues, and on 32
+            CUDA_DEVICE_MAX_CONNECTIONS=$c timeout 150 python3 bench/bench_envs.py --device cuda --no-metaworld \
+              --sizes ${ENVS_SIZES:-1 16 256} --budget-s 100 --total-s 30 --out "$OUT/envs_conn$c.json" 2>&1 | grep -v skipped
+          done | tee "$OUT/envs_conn.md" ;;
+    train-bf16) timeout ${TRAIN_S:-300} python3 bench/bench_train.py --device cuda --env mt10 --steps 100 --update-first \
+            --precision bfloat16 --runs ${TRAIN_RUNS:-36} --json "$OUT/train_mt10_bf16.json" 2>&1 | tee "$OUT/train_mt10_bf16.md" ;;
     train-first) timeout ${TRAIN_S:-300} python3 bench/bench_train.py --device cuda --env mt10 --steps 100 --update-first \
             --runs ${TRAIN_RUNS:-1 12 36} --json "$OUT/train_mt10_first.json" 2>&1 | tee "$OUT/train_mt10_first.md" ;;
     job) job 2>&1 | tee "$OUT/job.txt" & JOB_PID=$! ;;  # runs beside the curves

@@ -13,6 +13,10 @@ import tempfile as _tempfile
 
 # Mesa's Vulkan driver (wgpu on lavapipe) warns on every start without one.
 _os.environ.setdefault("XDG_RUNTIME_DIR", _tempfile.gettempdir())
+# CUDA gives a process 8 hardware work queues by default; the ten MT10 scenes' streams and JAX's share
+# them, and two streams on one queue run one after the other. 32 (the most) lets every stream run
+# concurrently. Read when the CUDA context is made: import mtlevy before JAX or Warp start the GPU.
+_os.environ.setdefault("CUDA_DEVICE_MAX_CONNECTIONS", "32")
 
 from mtlevy._core import __version__  # noqa: E402
 from mtlevy.explorer import Decision, Explorer, wgpu_adapters  # noqa: E402

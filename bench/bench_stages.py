@@ -1,0 +1,144 @@
+"""Where a training vector step's device time goes: each stage timed alone, back to back (the device's
+cost of the stage, with its dispatch latency but no other work around it), beside the whole step; and
+the number of kernels in the learner's compiled update. For 1, 12 and 36 vmapped runs on the toy env
+(10 tasks, so MT10-sized networks and batch 1280), under a matmul precision.
+
+    python bench/bench_stages.py --device cuda --precision default float32 bfloat16
+    XLA_FLAGS=... python bench/bench_stages.py --device cuda    # an XLA option, compared by hand
+
+The stages: ``act`` (one actor call for every env), ``env`` (the toy env's step), ``read`` (the done
+rows to the host: a dispatch and a device -> host round trip), ``update`` (one SAC update of every
+run). ``step`` is the Trainer's whole vector step, free-running. ``kernels`` counts the top-level
+operations of the compiled update that launch work (fusions, library calls, copies, loops), a lower
+bound on its kernel launches. Uses argparse only, so it runs where only JAX, flax and optax are.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("XLA_PYTHON_CLIENT_PREALLOCATE", "false")
+sys.path.insert(0, str(Path(__file__).parent))
+
+# top-level HLO instructions that launch no work of their own
+_FREE = {"parameter", "tuple", "get-tuple-element", "bitcast", "constant", "after-all", "partition-id"}
+
+
+def launch_count(hlo: str) -> int:
+    """Operations of the ENTRY computation of an optimised HLO module that launch work."""
+    entry = hlo[hlo.index("\nENTRY ") :]
+    entry = entry[: entry.index("\n}")]
+    ops = re.findall(r"^\s+(?:ROOT )?%\S+ = .*?\s([a-z][\w-]*)\(", entry, flags=re.M)
+    return sum(op not in _FREE for op in ops)
+
+
+def per_call_ms(fn, n: int) -> float:
+    """Milliseconds per call of ``fn`` (which returns what to wait on), ``n`` calls back to back."""
+    import jax
+
+    jax.block_until_ready(fn())
+    t = time.perf_counter()
+    out = None
+    for _ in range(n):
+        out = fn()
+    jax.block_until_ready(out)
+    return 1e3 * (time.perf_counter() - t) / n
+
+
+def measure(args, runs: int) -> dict:
+    import jax
+
+    from bench_train import timed_steps, warm_trainer
+    from mtlevy.train import TrainConfig
+
+    cfg = TrainConfig(
+        seeds=tuple(range(runs)), env="toy", toy_tasks=10, device=args.device, steps=10**9,
+        warmup_steps=5, eval_every=0, checkpoint_every=0, progress=False, replay_capacity=100_000,
+        out=Path("/tmp/mtlevy-bench-stages"),
+    )  # fmt: skip
+    tr, _ = warm_trainer(cfg, extra_steps=5)
+    n = args.calls
+    head, mode = tr.methods.decide(tr.episodes.reset)
+    decisions = tr.place.put_decisions(head, mode)
+    s = tr.states
+    box = {"key": s.key, "prev": s.prev_act, "states": s}
+
+    def act():
+        box["key"], box["prev"], a = tr._act(
+            s.sac.actor, s.sac.critic, box["key"], box["prev"], tr.obs, decisions, tr.qmp
+        )
+        return a
+
+    a = act()
+    packed = tr.env.step_packed(a)
+
+    def update():
+        box["states"], info = tr._update(box["states"])
+        return info
+
+    out = {"runs": runs, "act": per_call_ms(act, n)}  # act donates the key and prev_act it is given
+    box["states"] = s._replace(key=box["key"], prev_act=box["prev"])
+    out |= {
+        "env": per_call_ms(lambda: tr.env.step_packed(a), n),
+        "read": per_call_ms(lambda: jax.device_get(tr._to_host(packed)), n),
+        "update": per_call_ms(update, n),
+        "kernels": launch_count(tr._update.lower(box["states"]).compile().as_text()),
+    }
+    tr.states = box["states"]
+    wall, _ = timed_steps(tr, args.steps, sync=False)
+    out["step"] = 1e3 * wall / args.steps
+    out["env_steps_per_s"] = runs * cfg.envs_per_run * 1e3 / out["step"]
+    return out
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--device", choices=("cpu", "cuda"), default="cpu")
+    p.add_argument("--runs", type=int, nargs="*", default=[1, 12, 36])
+    p.add_argument(
+        "--precision", nargs="*", default=["default"],
+        help="jax_default_matmul_precision values (default: JAX's; on recent NVIDIA GPUs that is TF32)",
+    )  # fmt: skip
+    p.add_argument("--calls", type=int, default=200, help="back-to-back calls per timed stage")
+    p.add_argument("--steps", type=int, default=200, help="timed vector steps")
+    p.add_argument("--json", type=Path, default=None)
+    args = p.parse_args()
+    import jax
+
+    import mtlevy  # noqa: F401  (before the GPU starts: it sets CUDA_DEVICE_MAX_CONNECTIONS)
+
+    if args.device == "cpu":
+        jax.config.update("jax_platforms", "cpu")
+    dev = jax.devices()[0]
+    xla = os.environ.get("XLA_FLAGS", "")
+    print(f"device: {getattr(dev, 'device_kind', dev)}; jax {jax.__version__}; XLA_FLAGS={xla or '-'}")
+    print("| precision | runs | act ms | env ms | read ms | update ms | kernels | step ms | env steps/s |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|", flush=True)
+    rows = []
+    for prec in args.precision:
+        jax.config.update("jax_default_matmul_precision", None if prec == "default" else prec)
+        for runs in args.runs:
+            try:
+                r = measure(args, runs) | {"precision": prec, "xla_flags": xla}
+            except Exception as e:  # keep going: one failing case must not lose the others
+                print(f"| {prec} | {runs} | failed: {type(e).__name__}: {e} |", flush=True)
+                continue
+            rows.append(r)
+            print(
+                f"| {prec} | {runs} | {r['act']:.3f} | {r['env']:.3f} | {r['read']:.3f} | "
+                f"{r['update']:.3f} | {r['kernels']} | {r['step']:.3f} | {r['env_steps_per_s']:,.0f} |",
+                flush=True,
+            )
+            if args.json:
+                args.json.write_text(json.dumps({"device": str(dev), "rows": rows}, indent=2))
+    return 0 if rows else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
