@@ -1,9 +1,9 @@
 """Where a training vector step's device time goes: each stage timed alone, back to back (the device's
 cost of the stage, with its dispatch latency but no other work around it), beside the whole step; and
 the number of kernels in the learner's compiled update. For 1, 12 and 36 vmapped runs on the toy env
-(10 tasks, so MT10-sized networks and batch 1280), under a matmul precision.
+(10 tasks, so MT10-sized networks and batch 1280), under each matmul precision asked for.
 
-    python bench/bench_stages.py --device cuda --precision default float32 bfloat16
+    python bench/bench_stages.py --device cuda --precision tensorfloat32 float32 bfloat16
     XLA_FLAGS=... python bench/bench_stages.py --device cuda    # an XLA option, compared by hand
 
 The stages: ``act`` (one actor call for every env), ``env`` (the toy env's step), ``read`` (the done
@@ -51,7 +51,7 @@ def per_call_ms(fn, n: int) -> float:
     return 1e3 * (time.perf_counter() - t) / n
 
 
-def measure(args, runs: int) -> dict:
+def measure(args, runs: int, precision: str) -> dict:
     import jax
 
     from bench_train import timed_steps, warm_trainer
@@ -60,7 +60,7 @@ def measure(args, runs: int) -> dict:
     cfg = TrainConfig(
         seeds=tuple(range(runs)), env="toy", toy_tasks=10, device=args.device, steps=10**9,
         warmup_steps=5, eval_every=0, checkpoint_every=0, progress=False, replay_capacity=100_000,
-        out=Path("/tmp/mtlevy-bench-stages"),
+        matmul_precision=precision, out=Path("/tmp/mtlevy-bench-stages"),
     )  # fmt: skip
     tr, _ = warm_trainer(cfg, extra_steps=5)
     n = args.calls
@@ -102,8 +102,8 @@ def main() -> int:
     p.add_argument("--device", choices=("cpu", "cuda"), default="cpu")
     p.add_argument("--runs", type=int, nargs="*", default=[1, 12, 36])
     p.add_argument(
-        "--precision", nargs="*", default=["default"],
-        help="jax_default_matmul_precision values (default: JAX's; on recent NVIDIA GPUs that is TF32)",
+        "--precision", nargs="*", choices=("tensorfloat32", "float32", "bfloat16"), default=["tensorfloat32"],
+        help="the networks' matmuls (TrainConfig.matmul_precision)",
     )  # fmt: skip
     p.add_argument("--calls", type=int, default=200, help="back-to-back calls per timed stage")
     p.add_argument("--steps", type=int, default=200, help="timed vector steps")
@@ -122,10 +122,9 @@ def main() -> int:
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|", flush=True)
     rows = []
     for prec in args.precision:
-        jax.config.update("jax_default_matmul_precision", None if prec == "default" else prec)
         for runs in args.runs:
             try:
-                r = measure(args, runs) | {"precision": prec, "xla_flags": xla}
+                r = measure(args, runs, prec) | {"precision": prec, "xla_flags": xla}
             except Exception as e:  # keep going: one failing case must not lose the others
                 print(f"| {prec} | {runs} | failed: {type(e).__name__}: {e} |", flush=True)
                 continue

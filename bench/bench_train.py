@@ -45,8 +45,8 @@ def parse():
         "--update-first", action="store_true", help="updates before the replay add (TrainConfig.update_first)"
     )
     p.add_argument(
-        "--precision", default=None,
-        help="jax_default_matmul_precision: float32, bfloat16, ... (default: JAX's, TF32 on recent GPUs)",
+        "--precision", choices=("tensorfloat32", "float32", "bfloat16"), default="tensorfloat32",
+        help="the networks' matmuls (TrainConfig.matmul_precision)",
     )  # fmt: skip
     p.add_argument("--json", type=Path, default=None, help="also write the results here")
     return p.parse_args()
@@ -107,6 +107,7 @@ def run_case(args, env, runs, ept, ups, batch, steps):
         warmup_steps=5,
         updates_per_step=ups,
         update_first=args.update_first,
+        matmul_precision=args.precision,
         batch_size=batch,
         replay_capacity=1_000_000,
         eval_every=0,
@@ -143,8 +144,6 @@ def main():
 
     if args.device == "cpu":
         jax.config.update("jax_platforms", "cpu")
-    if args.precision:
-        jax.config.update("jax_default_matmul_precision", args.precision)
 
     env = args.env or ("mt10" if args.device == "cuda" else "toy")
     steps = args.steps or (30 if args.quick else 300)
@@ -155,8 +154,7 @@ def main():
     print(f"device: {card} ({dev.platform}); jax {jax.__version__}; python {py}; env {env}; "
           f"CUDA_DEVICE_MAX_CONNECTIONS={conn}")  # fmt: skip
     order = "update first" if args.update_first else "add, then update"
-    prec = args.precision or "JAX's default"
-    print(f"timed: {steps} vector steps per case, method {args.method}, {order}, matmuls {prec}\n")
+    print(f"timed: {steps} vector steps per case, method {args.method}, {order}, matmuls {args.precision}\n")
     from mtlevy.train import TIMERS
 
     print("| case | runs | ms/step | env steps/s | updates/s | " + " | ".join(TIMERS) + " |")

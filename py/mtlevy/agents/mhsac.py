@@ -12,7 +12,9 @@ Paper (Lee, Cho, Kim, IROS 2025), appendix Table I, with the authors' code where
 - per-task temperature ``alpha_i = exp(log_alpha_i)`` (initial 0.1 dense, 0.001 sparse), target
   entropy ``-|A|``, loss ``alpha_i * (-log pi - target)`` with the bracket held fixed;
 - Adam, actor and critic 3e-4, temperature 1e-4; gamma 0.99; Polyak target rate 0.005 each update;
-- one update = critic step, then actor and temperature steps (the actor against the new critic).
+- one update = critic step, then actor and temperature steps (the actor against the new critic);
+- matmuls: TF32 on NVIDIA GPUs (JAX's default; float32 on the CPU), or, as ``matmul_precision`` says,
+  full float32 (what the authors' PyTorch computes: its default since 1.12) or bfloat16 inputs.
 
 Everything is a pure function ``state -> state``; :func:`update_many` runs several updates in one
 ``lax.scan``. Runs are independent pytrees, so ``jax.vmap`` over a leading run axis trains many.
@@ -54,10 +56,21 @@ class SACConfig:
     log_std_bound: Literal["tanh", "clip"] = "tanh"
     bounded_critic: bool = False
     batch_per_task: int = 128
+    matmul_precision: Literal["tensorfloat32", "float32", "bfloat16"] = "tensorfloat32"
+
+    @property
+    def precision(self) -> str | None:
+        """The networks' matmul precision as ``lax.dot_general`` takes it (None: JAX's default)."""
+        return _PRECISION[self.matmul_precision]
 
     @property
     def target_entropy(self) -> float:
         return -float(self.act_dim)
+
+
+# SACConfig.matmul_precision -> lax.dot_general's precision. JAX's default computes float32 matmuls
+# in TF32 on recent NVIDIA GPUs (and in float32 on the CPU, which has no TF32 algorithm to name).
+_PRECISION = {"tensorfloat32": None, "float32": "float32", "bfloat16": "BF16_BF16_F32"}
 
 
 class MultiHeadMLP(nn.Module):
@@ -66,14 +79,15 @@ class MultiHeadMLP(nn.Module):
     hidden: Sequence[int]
     n_tasks: int
     out_dim: int
+    precision: str | None = None
 
     @nn.compact
     def __call__(self, x):
         for h in self.hidden:
-            x = nn.relu(nn.Dense(h)(x))
+            x = nn.relu(nn.Dense(h, precision=self.precision)(x))
         w = self.param("head_w", nn.initializers.lecun_normal(), (self.n_tasks, x.shape[-1], self.out_dim))
         b = self.param("head_b", nn.initializers.zeros, (self.n_tasks, self.out_dim))
-        return jnp.einsum("...h,tho->...to", x, w) + b
+        return jnp.einsum("...h,tho->...to", x, w, precision=self.precision) + b
 
 
 class Critics(nn.Module):
@@ -81,6 +95,7 @@ class Critics(nn.Module):
 
     hidden: Sequence[int]
     n_tasks: int
+    precision: str | None = None
 
     @nn.compact
     def __call__(self, obs, act):
@@ -92,7 +107,7 @@ class Critics(nn.Module):
             out_axes=0,
             axis_size=2,
         )
-        q = twin(self.hidden, self.n_tasks, 1)(jnp.concatenate([obs, act], axis=-1))
+        q = twin(self.hidden, self.n_tasks, 1, self.precision)(jnp.concatenate([obs, act], axis=-1))
         return q[..., 0]
 
 
@@ -108,7 +123,8 @@ class SACState(NamedTuple):
 
 
 def _nets(cfg: SACConfig):
-    return MultiHeadMLP(cfg.hidden, cfg.n_tasks, 2 * cfg.act_dim), Critics(cfg.hidden, cfg.n_tasks)
+    p = cfg.precision
+    return MultiHeadMLP(cfg.hidden, cfg.n_tasks, 2 * cfg.act_dim, p), Critics(cfg.hidden, cfg.n_tasks, p)
 
 
 def _optimizers(cfg: SACConfig):
