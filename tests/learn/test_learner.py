@@ -128,3 +128,29 @@ def test_critic_target_masks_terminal_transitions_only():
     # had the terminal rows bootstrapped, the loss would differ by far more than the tolerance
     y_wrong = reward + gamma * q_next
     assert abs(0.5 * ((q - y_wrong[:, None]) ** 2).sum(-1).mean() - want_loss) > 0.1
+
+
+def test_matmul_precision_reaches_every_matmul_of_the_update():
+    # TrainConfig.matmul_precision, in every dot of one jitted update (critic, actor, their gradients):
+    # JAX's default (TF32 on NVIDIA GPUs), full float32 (the authors' PyTorch), bfloat16 inputs
+    import jax
+
+    from mtlevy import replay
+    from mtlevy.agents import mhsac
+    from mtlevy.train import TrainConfig
+
+    marks = {
+        "tensorfloat32": "precision = [DEFAULT, DEFAULT] :",
+        "float32": "precision = [HIGHEST, HIGHEST] :",
+        "bfloat16": "lhs_precision_type = bf16, rhs_precision_type = bf16, accumulation_type = f32",
+    }
+    B, k = 8, jax.random.PRNGKey(0)
+    z = np.zeros((B, 39), np.float32)
+    batch = replay.Batch(z, np.zeros((B, 4), np.float32), np.zeros(B, np.float32), z,
+                         np.zeros(B, np.float32), np.zeros(B, np.int32))  # fmt: skip
+    for prec, mark in marks.items():
+        cfg = TrainConfig(matmul_precision=prec, hidden=(8, 8)).sac_config(39, 4)
+        lowered = jax.jit(mhsac.update, static_argnums=0).lower(cfg, mhsac.init(cfg, k), batch, k)
+        dots = [line for line in lowered.as_text().splitlines() if "stablehlo.dot_general" in line]
+        assert len(dots) >= 12, prec  # 3 layers forward and backward, actor and critics
+        assert all(mark in line for line in dots), (prec, [d for d in dots if mark not in d][:1])
