@@ -118,7 +118,7 @@ for stage in "$@"; do
             --budget-s $((s / 2)) --total-s $((s - 20)) --sizes ${ENVS_SIZES:-1 16 256 4096} 2>&1 | tee "$OUT/envs.md" ;;
     train) timeout ${TRAIN_S:-300} python3 bench/bench_train.py --device cuda --env mt10 --steps 100 --runs ${TRAIN_RUNS:-1 12 36} --json "$OUT/train_mt10.json" 2>&1 | tee "$OUT/train_mt10.md" ;;
     stages) timeout ${STAGES_S:-300} python3 bench/bench_stages.py --device cuda --runs ${STAGES_RUNS:-1 12 36} \
-            --precision tensorfloat32 float32 bfloat16 \
+            --precision ${STAGES_PREC:-tensorfloat32 float32 bfloat16} \
             --json "$OUT/stages.json" 2>&1 | tee "$OUT/stages.md" ;;
     stages-xla) i=0  # XLA options that might cut the learner's launch cost (command buffers = CUDA graphs)
           for f in --xla_gpu_enable_command_buffer= --xla_gpu_graph_min_graph_size=1; do
