@@ -151,6 +151,10 @@ def test_blowup_resets_only_that_world():
     np.testing.assert_array_equal(np.asarray(ia["episode_step"]), [2, 0, 0, 2])
     assert np.isfinite(np.asarray(oa)).all() and np.isfinite(np.asarray(ia["final_obs"])).all()
     np.testing.assert_array_equal(np.asarray(ra)[blown], 0.0)
+    # a blown-up world measured no distance: +inf, which no episode minimum (key state) takes
+    for k in ("ee_to_obj", "ee_to_goal", "obj_to_goal"):
+        d = np.asarray(ia[k])
+        assert np.isposinf(d[blown]).all() and np.isfinite(d[~blown]).all(), (k, d)
     # the untouched worlds are bit-identical to the twin env's
     for w in (0, 3):
         np.testing.assert_array_equal(np.asarray(oa)[w], np.asarray(ob)[w])

@@ -270,11 +270,12 @@ def finish(
     success[i] = wp.uint8(wp.where(ok, 1, 0))
     terminated[i] = wp.uint8(wp.where(term, 1, 0))
     truncated[i] = wp.uint8(wp.where(trunc, 1, 0))
-    ee_to_obj[i] = wp.where(blown, 0.0, rew_out[i, 2])
-    obj_to_goal[i] = wp.where(blown, 0.0, rew_out[i, 3])
+    # a blown-up world measured nothing: +inf never lowers an episode's minimum (the key states)
+    ee_to_obj[i] = wp.where(blown, wp.inf, rew_out[i, 2])
+    obj_to_goal[i] = wp.where(blown, wp.inf, rew_out[i, 3])
     tcp = wp.vec3(aux[i, AUX_TCP], aux[i, AUX_TCP + 1], aux[i, AUX_TCP + 2])
     goal = wp.vec3(cst[i, CST_TARGET], cst[i, CST_TARGET + 1], cst[i, CST_TARGET + 2])
-    ee_to_goal[i] = wp.where(blown, 0.0, wp.length(tcp - goal))
+    ee_to_goal[i] = wp.where(blown, wp.inf, wp.length(tcp - goal))
     for j in range(obs.shape[1]):
         final_obs[i, j] = obs[i, j]
     done[i] = wp.uint8(wp.where(term or trunc, 1, 0))

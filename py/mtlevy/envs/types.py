@@ -88,6 +88,7 @@ class StepInfo(TypedDict):
 
     success: Any  # bool (N,): the task's success flag for this step
     final_obs: Any  # float32 (N, 39): last obs of a finished episode, else == obs
+    # the distances: +inf where sim_blowup (a blown-up world measured nothing)
     ee_to_obj: Any  # float32 (N,): tool centre point to the task's object
     obj_to_goal: Any  # float32 (N,): object (end effector for reach) to the goal, task metric
     ee_to_goal: Any  # float32 (N,): tool centre point to the task's goal position
