@@ -109,15 +109,10 @@ def main() -> int:
     p.add_argument("--steps", type=int, default=200, help="timed vector steps")
     p.add_argument("--json", type=Path, default=None)
     args = p.parse_args()
-    import jax
+    from bench_train import start_jax
 
-    import mtlevy  # noqa: F401  (before the GPU starts: it sets CUDA_DEVICE_MAX_CONNECTIONS)
-
-    if args.device == "cpu":
-        jax.config.update("jax_platforms", "cpu")
-    dev = jax.devices()[0]
+    card = start_jax(args.device)
     xla = os.environ.get("XLA_FLAGS", "")
-    print(f"device: {getattr(dev, 'device_kind', dev)}; jax {jax.__version__}; XLA_FLAGS={xla or '-'}")
     print("| precision | runs | act ms | env ms | read ms | update ms | kernels | step ms | env steps/s |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|", flush=True)
     rows = []
@@ -135,7 +130,7 @@ def main() -> int:
                 flush=True,
             )
             if args.json:
-                args.json.write_text(json.dumps({"device": str(dev), "rows": rows}, indent=2))
+                args.json.write_text(json.dumps({"device": card, "rows": rows}, indent=2))
     return 0 if rows else 1
 
 

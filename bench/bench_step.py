@@ -29,16 +29,13 @@ def main() -> int:
     p.add_argument("--steps", type=int, default=100, help="timed vector steps per case")
     p.add_argument("--json", type=Path, default=None)
     args = p.parse_args()
-    import jax
+    from bench_train import start_jax, timed_steps, warm_trainer
 
-    if args.device == "cpu":
-        jax.config.update("jax_platforms", "cpu")
-    from bench_train import timed_steps, warm_trainer
+    card = start_jax(args.device)
     from mtlevy.step_counts import StepCounter
     from mtlevy.train import TrainConfig
 
-    dev = jax.devices()[0]
-    print(f"device: {getattr(dev, 'device_kind', dev)}; jax {jax.__version__}; env {args.env}")
+    print(f"env {args.env}")
     print("| runs | ms / vector step | env steps/s | dispatches | host->device | device->host | syncs |")
     print("|---:|---:|---:|---:|---:|---:|---:|", flush=True)
     rows = []
@@ -67,7 +64,7 @@ def main() -> int:
             flush=True,
         )
         if args.json:
-            args.json.write_text(json.dumps({"device": str(dev), "env": args.env, "rows": rows}, indent=2))
+            args.json.write_text(json.dumps({"device": card, "env": args.env, "rows": rows}, indent=2))
         del tr
         time.sleep(0.1)
     return 0

@@ -136,25 +136,31 @@ def run_case(args, env, runs, ept, ups, batch, steps):
     }
 
 
-def main():
-    args = parse()
+def start_jax(device: str) -> str:
+    """Starts JAX on ``device`` (cpu or cuda), prints the header line of a benchmark's output (card,
+    versions, the settings that change timings) and returns the card's name."""
     import jax
 
     import mtlevy  # noqa: F401  (before the GPU starts: it sets CUDA_DEVICE_MAX_CONNECTIONS)
 
-    if args.device == "cpu":
+    if device == "cpu":
         jax.config.update("jax_platforms", "cpu")
-
-    env = args.env or ("mt10" if args.device == "cuda" else "toy")
-    steps = args.steps or (30 if args.quick else 300)
     dev = jax.devices()[0]
     card = getattr(dev, "device_kind", str(dev))
-    py = platform.python_version()
-    conn = os.environ.get("CUDA_DEVICE_MAX_CONNECTIONS")
-    print(f"device: {card} ({dev.platform}); jax {jax.__version__}; python {py}; env {env}; "
-          f"CUDA_DEVICE_MAX_CONNECTIONS={conn}")  # fmt: skip
+    env = {k: os.environ.get(k, "-") for k in ("CUDA_DEVICE_MAX_CONNECTIONS", "XLA_FLAGS")}
+    print(f"device: {card} ({dev.platform}); jax {jax.__version__}; python {platform.python_version()}; "
+          + "; ".join(f"{k}={v}" for k, v in env.items()))  # fmt: skip
+    return card
+
+
+def main():
+    args = parse()
+    card = start_jax(args.device)
+    env = args.env or ("mt10" if args.device == "cuda" else "toy")
+    steps = args.steps or (30 if args.quick else 300)
     order = "update first" if args.update_first else "add, then update"
-    print(f"timed: {steps} vector steps per case, method {args.method}, {order}, matmuls {args.precision}\n")
+    print(f"env {env}; timed: {steps} vector steps per case, method {args.method}, {order}, "
+          f"matmuls {args.precision}\n")  # fmt: skip
     from mtlevy.train import TIMERS
 
     print("| case | runs | ms/step | env steps/s | updates/s | " + " | ".join(TIMERS) + " |")
