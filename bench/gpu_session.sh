@@ -21,7 +21,10 @@
 #                                                 (without train: 200 s; warmup 90 s of it)
 #   4  carry .gl                                  bash bench/gpu_session.sh train-first job curves
 #                                                 (train-first ~250 s, job + curves CURVES_S + ~60 s: CURVES_S=250)
-# The second session's: 1 stages; 2 stages-xla; 3 smoke conn train; 4 train-first train-bf16 job.
+# The second session got a host (an H100, 170 s to start) for its last budget only:
+#   carry .bench .whl   STAGES_RUNS="1 36" STAGES_PREC="tensorfloat32 bfloat16" bash bench/gpu_session.sh stages
+#   (the toy env needs none of the GPU wheels; 3 of the 4 cases in 90 s). Planned and still owed:
+#   1 stages stages-xla; 2 (p2); 3 conn train train-first (+ .warpcache); 4 train-bf16 job.
 # .warpcache: the kernel cache a `cache` stage brought back (warpcache.tgz.*), which spares a fresh
 # host the compile. (Other stages: step, MT10's counted step; wgpu, wgpu-tests, cpu, the explorer's
 # tables; scaling, several GPUs.)
