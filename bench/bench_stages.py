@@ -98,11 +98,13 @@ def measure(args, runs: int, precision: str) -> dict:
 
 
 def main() -> int:
+    from mtlevy.agents.mhsac import MATMUL_PRECISIONS
+
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--device", choices=("cpu", "cuda"), default="cpu")
     p.add_argument("--runs", type=int, nargs="*", default=[1, 12, 36])
     p.add_argument(
-        "--precision", nargs="*", choices=("tensorfloat32", "float32", "bfloat16"), default=["tensorfloat32"],
+        "--precision", nargs="*", choices=MATMUL_PRECISIONS, default=["tensorfloat32"],
         help="the networks' matmuls (TrainConfig.matmul_precision)",
     )  # fmt: skip
     p.add_argument("--calls", type=int, default=200, help="back-to-back calls per timed stage")

@@ -29,6 +29,8 @@ os.environ.setdefault("XLA_PYTHON_CLIENT_PREALLOCATE", "false")  # MuJoCo Warp s
 
 
 def parse():
+    from mtlevy.agents.mhsac import MATMUL_PRECISIONS
+
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--device", choices=("cpu", "cuda"), default="cuda")
     p.add_argument("--env", choices=("mt10", "toy"), default=None, help="default: mt10 on cuda, toy on cpu")
@@ -45,7 +47,7 @@ def parse():
         "--update-first", action="store_true", help="updates before the replay add (TrainConfig.update_first)"
     )
     p.add_argument(
-        "--precision", choices=("tensorfloat32", "float32", "bfloat16"), default="tensorfloat32",
+        "--precision", choices=MATMUL_PRECISIONS, default="tensorfloat32",
         help="the networks' matmuls (TrainConfig.matmul_precision)",
     )  # fmt: skip
     p.add_argument("--json", type=Path, default=None, help="also write the results here")

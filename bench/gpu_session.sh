@@ -2,8 +2,8 @@
 # Every GPU measurement of a session, on the device machine (no network; Python 3.12 with JAX and optax).
 #   bash bench/gpu_session.sh STAGE...
 #   stages: wgpu wgpu-tests cpu toy step-toy stages stages-xla warmup smoke envs conn train train-first
-#           train-bf16 step job curves cache
-#   (each bounded by a timeout)
+#           step job curves cache
+#   (each bounded by a timeout; TRAIN_PREC=bfloat16 or float32: train and train-first at that precision)
 # Carried (ignored folders, made here):
 #   .gpu/p1 .gpu/p2 .gpu/p3 .gpu/gpu  the GPU wheels: `../shared/gpu/stage .gpu` (one part per call; the
 #                                     call that completes the set installs them into /tmp/site)
@@ -24,7 +24,7 @@
 # The second session got a host (an H100, 170 s to start) for its last budget only:
 #   carry .bench .whl   STAGES_RUNS="1 36" STAGES_PREC="tensorfloat32 bfloat16" bash bench/gpu_session.sh stages
 #   (the toy env needs none of the GPU wheels; 3 of the 4 cases in 90 s). Planned and still owed:
-#   1 stages stages-xla; 2 (p2); 3 conn train train-first (+ .warpcache); 4 train-bf16 job.
+#   1 stages stages-xla; 2 (p2); 3 conn train train-first (+ .warpcache); 4 TRAIN_PREC=bfloat16 train-first, job.
 # .warpcache: the kernel cache a `cache` stage brought back (warpcache.tgz.*), which spares a fresh
 # host the compile. (Other stages: step, MT10's counted step; wgpu, wgpu-tests, cpu, the explorer's
 # tables; scaling, several GPUs.)
@@ -119,7 +119,10 @@ for stage in "$@"; do
           mw=--mw-python=/tmp/mwpy; [ -d /tmp/mwsite/mujoco ] || mw=--no-metaworld
           timeout $s python3 bench/bench_envs.py --device cuda $mw --out "$OUT/envs.json" \
             --budget-s $((s / 2)) --total-s $((s - 20)) --sizes ${ENVS_SIZES:-1 16 256 4096} 2>&1 | tee "$OUT/envs.md" ;;
-    train) timeout ${TRAIN_S:-300} python3 bench/bench_train.py --device cuda --env mt10 --steps 100 --runs ${TRAIN_RUNS:-1 12 36} --json "$OUT/train_mt10.json" 2>&1 | tee "$OUT/train_mt10.md" ;;
+    train|train-first) name=train_mt10${stage#train}${TRAIN_PREC:+_$TRAIN_PREC}; name=${name//-/_}
+          first=; [ $stage = train-first ] && first=--update-first  # else the authors' order
+          timeout ${TRAIN_S:-300} python3 bench/bench_train.py --device cuda --env mt10 --steps 100 $first \
+            --precision ${TRAIN_PREC:-tensorfloat32} --runs ${TRAIN_RUNS:-1 12 36} --json "$OUT/$name.json" 2>&1 | tee "$OUT/$name.md" ;;
     stages) timeout ${STAGES_S:-300} python3 bench/bench_stages.py --device cuda --runs ${STAGES_RUNS:-1 12 36} \
             --precision ${STAGES_PREC:-tensorfloat32 float32 bfloat16} \
             --json "$OUT/stages.json" 2>&1 | tee "$OUT/stages.md" ;;
@@ -133,10 +136,6 @@ for stage in "$@"; do
             CUDA_DEVICE_MAX_CONNECTIONS=$c timeout 150 python3 bench/bench_envs.py --device cuda --no-metaworld \
               --sizes ${ENVS_SIZES:-1 16 256} --budget-s 100 --total-s 30 --out "$OUT/envs_conn$c.json" 2>&1 | grep -v skipped
           done | tee "$OUT/envs_conn.md" ;;
-    train-bf16) timeout ${TRAIN_S:-300} python3 bench/bench_train.py --device cuda --env mt10 --steps 100 --update-first \
-            --precision bfloat16 --runs ${TRAIN_RUNS:-36} --json "$OUT/train_mt10_bf16.json" 2>&1 | tee "$OUT/train_mt10_bf16.md" ;;
-    train-first) timeout ${TRAIN_S:-300} python3 bench/bench_train.py --device cuda --env mt10 --steps 100 --update-first \
-            --runs ${TRAIN_RUNS:-1 12 36} --json "$OUT/train_mt10_first.json" 2>&1 | tee "$OUT/train_mt10_first.md" ;;
     job) job 2>&1 | tee "$OUT/job.txt" & JOB_PID=$! ;;  # runs beside the curves
     curves) curves 2>&1 | tee "$OUT/curves.txt"; [ -n "${JOB_PID:-}" ] && wait $JOB_PID ;;
     scaling) timeout ${SCALING_S:-540} python3 bench/bench_scaling.py --device cuda --json "$OUT/scaling.json" 2>&1 | tee "$OUT/scaling.md" ;;

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Literal, NamedTuple
+from typing import Any, Literal, NamedTuple, get_args
 
 import flax.linen as nn
 import jax
@@ -35,6 +35,10 @@ import jax.numpy as jnp
 import optax
 
 from mtlevy import replay
+
+# The networks' matmuls, as TrainConfig.matmul_precision names them.
+MatmulPrecision = Literal["tensorfloat32", "float32", "bfloat16"]
+MATMUL_PRECISIONS: tuple[str, ...] = get_args(MatmulPrecision)
 
 
 @dataclass(frozen=True)
@@ -56,7 +60,7 @@ class SACConfig:
     log_std_bound: Literal["tanh", "clip"] = "tanh"
     bounded_critic: bool = False
     batch_per_task: int = 128
-    matmul_precision: Literal["tensorfloat32", "float32", "bfloat16"] = "tensorfloat32"
+    matmul_precision: MatmulPrecision = "tensorfloat32"
 
     @property
     def precision(self) -> str | None:

@@ -74,7 +74,7 @@ class TrainConfig:
     """Initial per-task temperature; None: 0.1 dense, 0.001 sparse."""
     hidden: tuple[int, ...] = (400, 400, 400)
     """Hidden widths of the shared trunks (actor and critics)."""
-    matmul_precision: Literal["tensorfloat32", "float32", "bfloat16"] = "tensorfloat32"
+    matmul_precision: mhsac.MatmulPrecision = "tensorfloat32"
     """The networks' matmuls: tensorfloat32 (JAX's default: TF32 tensor cores on NVIDIA GPUs, float32
     on the CPU), float32 (the authors' PyTorch default on any device), or bfloat16 inputs with float32
     sums."""
@@ -199,9 +199,10 @@ class TrainConfig:
             raise ValueError(f"shard: must be 'runs' or 'envs', got {self.shard!r}")
         if self.explorer_backend not in ("cpu", "wgpu", "auto"):
             raise ValueError(f"explorer_backend: must be cpu, wgpu or auto, got {self.explorer_backend!r}")
-        if self.matmul_precision not in ("tensorfloat32", "float32", "bfloat16"):
+        if self.matmul_precision not in mhsac.MATMUL_PRECISIONS:
             raise ValueError(
-                f"matmul_precision: must be tensorfloat32, float32 or bfloat16, got {self.matmul_precision!r}"
+                f"matmul_precision: must be one of {', '.join(mhsac.MATMUL_PRECISIONS)}, "
+                f"got {self.matmul_precision!r}"
             )
         if self.log_std_bound not in ("tanh", "clip"):
             raise ValueError(f"log_std_bound: must be 'tanh' or 'clip', got {self.log_std_bound!r}")
