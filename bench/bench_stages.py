@@ -8,7 +8,9 @@ the number of kernels in the learner's compiled update. For 1, 12 and 36 vmapped
 
 The stages: ``act`` (one actor call for every env), ``env`` (the toy env's step), ``read`` (the done
 rows to the host: a dispatch and a device -> host round trip), ``update`` (one SAC update of every
-run). ``step`` is the Trainer's whole vector step, free-running. ``kernels`` counts the top-level
+run). ``step`` is the Trainer's whole vector step, free-running; the line under each row splits its
+host wall time by :data:`mtlevy.train.loop.TIMERS` (unsynced: dispatches and host work, the wait for
+the done rows inside ``sim``). ``kernels`` counts the top-level
 operations of the compiled update that launch work (fusions, library calls, copies, loops), a lower
 bound on its kernel launches. Uses argparse only, so it runs where only JAX, flax and optax are.
 """
@@ -91,8 +93,11 @@ def measure(args, runs: int, precision: str) -> dict:
         "kernels": launch_count(tr._update.lower(box["states"]).compile().as_text()),
     }
     tr.states = box["states"]
-    wall, _ = timed_steps(tr, args.steps, sync=False)
+    wall, timers = timed_steps(tr, args.steps, sync=False)
     out["step"] = 1e3 * wall / args.steps
+    # the free-running step's host wall time per section: dispatches and host work, except that
+    # "sim" also holds the wait for the done rows (where the host idles if the device is behind)
+    out["host_split"] = {k: 1e3 * v / args.steps for k, v in timers.items()}
     out["env_steps_per_s"] = runs * cfg.envs_per_run * 1e3 / out["step"]
     return out
 
@@ -131,6 +136,8 @@ def main() -> int:
                 f"{r['update']:.3f} | {r['kernels']} | {r['step']:.3f} | {r['env_steps_per_s']:,.0f} |",
                 flush=True,
             )
+            split = "  ".join(f"{k} {v:.3f}" for k, v in r["host_split"].items())
+            print(f"| | | host ms: {split} |", flush=True)
             if args.json:
                 args.json.write_text(json.dumps({"device": card, "rows": rows}, indent=2))
     return 0 if rows else 1

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Every GPU measurement of a session, on the device machine (no network; Python 3.12 with JAX and optax).
 #   bash bench/gpu_session.sh STAGE...
-#   stages: wgpu wgpu-tests cpu toy step-toy stages stages-xla warmup smoke envs conn train train-first
+#   stages: wgpu wgpu-tests cpu toy step-toy stages profile stages-xla warmup smoke envs conn train train-first
 #           step job curves cache
 #   (each bounded by a timeout; TRAIN_PREC=bfloat16 or float32: train and train-first at that precision)
 # Carried (ignored folders, made here):
@@ -126,11 +126,13 @@ for stage in "$@"; do
     stages) timeout ${STAGES_S:-300} python3 bench/bench_stages.py --device cuda --runs ${STAGES_RUNS:-1 12 36} \
             --precision ${STAGES_PREC:-tensorfloat32 float32 bfloat16} \
             --json "$OUT/stages.json" 2>&1 | tee "$OUT/stages.md" ;;
+    profile) timeout ${PROFILE_S:-200} python3 bench/bench_profile.py --device cuda --runs ${PROFILE_RUNS:-1 36} \
+             --out /tmp/profile 2>&1 | tee "$OUT/profile.md" ;;
     stages-xla) i=0  # XLA options that might cut the learner's launch cost (command buffers = CUDA graphs)
           for f in --xla_gpu_enable_command_buffer= --xla_gpu_graph_min_graph_size=1; do
             i=$((i + 1))
-            XLA_FLAGS=$f timeout 150 python3 bench/bench_stages.py --device cuda --runs 1 36 \
-              --json "$OUT/stages_xla$i.json" 2>&1 | tail -3
+            XLA_FLAGS=$f timeout 150 python3 bench/bench_stages.py --device cuda --runs ${STAGES_RUNS:-1 36} \
+              --json "$OUT/stages_xla$i.json" 2>&1 | tail -4
           done | tee "$OUT/stages_xla.md" ;;
     conn) for c in 8 32; do  # the ten scenes' streams on CUDA's default 8 work queues, and on 32
             CUDA_DEVICE_MAX_CONNECTIONS=$c timeout 150 python3 bench/bench_envs.py --device cuda --no-metaworld \

@@ -7,6 +7,7 @@ functions and env steps and spying on ``jax.device_put`` / ``jax.device_get`` /
         for _ in range(n):
             trainer.step()
     c.per_step(n)  # {"dispatches": ..., "h2d": ..., "d2h": ..., "syncs": ..., "env_steps": ...}
+    c.calls        # every counted call's name, in order ("_act", "step_packed", "device_get", ...)
 """
 
 from __future__ import annotations
@@ -19,20 +20,21 @@ import jax
 
 class StepCounter(contextlib.AbstractContextManager):
     def __init__(self, trainer):
-        self.trainer, self.counts = trainer, Counter()
+        self.trainer, self.counts, self.calls = trainer, Counter(), []
         self._undo: list = []
         self._guard = jax.transfer_guard("disallow")
 
-    def _count(self, fn, what: str):
+    def _count(self, fn, what: str, name: str):
         def counted(*a, **k):
             self.counts[what] += 1
+            self.calls.append(name)
             return fn(*a, **k)
 
         return counted
 
     def _patch(self, obj, name: str, what: str) -> None:
         orig = getattr(obj, name)
-        setattr(obj, name, self._count(orig, what))
+        setattr(obj, name, self._count(orig, what, name))
         self._undo.append((obj, name, orig))
 
     def __enter__(self):

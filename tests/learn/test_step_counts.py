@@ -37,3 +37,19 @@ def test_the_guard_catches_an_implicit_transfer(tmp_path):
     with StepCounter(tr), pytest.raises(Exception, match="[Dd]isallowed"):
         s, decisions = tr.states, tr._put_decisions(*tr.methods.decide(tr.reset))
         tr._act(s.sac.actor, s.sac.critic, s.key, s.prev_act, np.asarray(tr.obs), decisions, tr.qmp)
+
+
+@pytest.mark.parametrize("update_first", [False, True])
+def test_the_host_waits_for_the_done_rows_only_after_the_learner_is_dispatched(tmp_path, update_first):
+    # The one read must not hold the learner back: it is dispatched before the host blocks on the rows,
+    # so the device runs it while the rows travel and the host records them and decides the next step.
+    cfg = toy_job(tmp_path, steps=10_000, warmup_steps=3, eval_every=0, update_first=update_first)
+    tr = Trainer(cfg)
+    tr.obs = tr.reset_envs()
+    for _ in range(6):
+        tr.step()
+    with StepCounter(tr) as c:
+        tr.step()
+    order = ["device_put", "_act", "_update", "step_packed", "_to_host", "_add"] if update_first else [
+        "device_put", "_act", "step_packed", "_to_host", "_learn"]  # fmt: skip
+    assert c.calls == order + ["device_get"], c.calls

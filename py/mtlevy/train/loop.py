@@ -4,9 +4,10 @@
     head, mode = methods.decide(reset)             # host: the explorers' decisions (N x 5 bytes/run)
     act        = act(states, obs, decisions)       # device: one actor call, every env at its head
     obs, ...   = env.step(act)                     # device: the batched simulation
-    rows       = to_host(done, success, distances) # the step's one device -> host read
+    rows       = to_host(done, success, distances) # device: the done rows, sent to the host at once
     states     = learn(states, transitions)        # device: replay add and updates in one jitted call
-    episodes.record(rows); methods.record_episodes # host: episode statistics, success-rate EMAs
+    episodes.record(rows); methods.record_episodes # host: the step's one read (it waits for the rows,
+                                                   # not the learner), episode statistics, EMAs
 """
 
 from __future__ import annotations
@@ -27,8 +28,9 @@ from mtlevy.train.placement import Placement, job_envs
 from mtlevy.train.step_fns import build_step_fns, init_states
 
 # Where a vector step's wall time goes (Trainer.timers, seconds): the explorers' decisions alone (host),
-# the actor (decisions to the device, one actor call), the simulation (incl. the one read of the done
-# rows), the learner (replay add and updates), the host's episode records and the methods' success rates.
+# the actor (decisions to the device, one actor call), the simulation (and the done rows' dispatch),
+# the learner (replay add and updates), the host's read of the done rows, its episode records and the
+# methods' success rates. Unsynced, the host's wait for the rows falls in "host".
 TIMERS = ("explore", "act", "sim", "learn", "host")
 
 
@@ -101,14 +103,19 @@ class Trainer:
         self._wait(act)
         t2 = clock()
         packed = self.env.step_packed(act)  # every output of the step in one array (envs.types.unpack)
-        host = place.rows_to_run_order(jax.device_get(self._to_host(packed)))  # the one device -> host read
+        rows = self._to_host(packed)
+        rows.copy_to_host_async()  # the done rows leave as soon as they exist, beside the learner
+        self._wait(rows)
         t3 = clock()
+        # The learner is dispatched before the host waits for the rows: the device goes on to it while
+        # the rows travel and the host records them and decides the next step.
         if learning and not cfg.update_first:
             self.states, self.last_info, self.obs = self._learn(self.states, self.obs, packed)
         else:  # the warm-up's steps, or the update went first
             self.states, self.obs = self._add(self.states, self.obs, packed)
         self._wait(self.states)
         t4 = clock()
+        host = place.rows_to_run_order(jax.device_get(rows))  # the step's one device -> host read
         self.methods.record_episodes(*self.episodes.record(host))
         self.t += 1
         for k, dt in zip(TIMERS, np.diff([t0, t1, t2, t3, t4, clock()]), strict=True):
