@@ -23,8 +23,14 @@
 #                                                 (train-first ~250 s, job + curves CURVES_S + ~60 s: CURVES_S=250)
 # The second session got a host (an H100, 170 s to start) for its last budget only:
 #   carry .bench .whl   STAGES_RUNS="1 36" STAGES_PREC="tensorfloat32 bfloat16" bash bench/gpu_session.sh stages
-#   (the toy env needs none of the GPU wheels; 3 of the 4 cases in 90 s). Planned and still owed:
-#   1 stages stages-xla; 2 (p2); 3 conn train train-first (+ .warpcache); 4 TRAIN_PREC=bfloat16 train-first, job.
+#   (the toy env needs none of the GPU wheels; 3 of the 4 cases in 90 s).
+# The third session (2026-12-17) got no host in 16 tries. Planned and still owed, in call order:
+#   1 carry .gl .bench .whl .gpu/p1 .gpu/gpu    STAGES_RUNS="1 36" bash bench/gpu_session.sh stages profile
+#   2 carry .gpu/p2 .gpu/gpu                    bash bench/gpu_session.sh stages-xla
+#   3 carry .gl .gpu/p3 .gpu/gpu                ENVS_SIZES=1 TRAIN_RUNS="1 36" bash bench/gpu_session.sh \
+#                                                 warmup conn train-first cache
+#   4 carry .gl                                 TRAIN_RUNS="1 36" bash bench/gpu_session.sh train job
+#   (.warpcache, once a `cache` stage has brought it back, spares call 3 the warmup)
 # .warpcache: the kernel cache a `cache` stage brought back (warpcache.tgz.*), which spares a fresh
 # host the compile. (Other stages: step, MT10's counted step; wgpu, wgpu-tests, cpu, the explorer's
 # tables; scaling, several GPUs.)
