@@ -10,7 +10,7 @@ The stages: ``act`` (one actor call for every env), ``env`` (the toy env's step)
 rows to the host: a dispatch and a device -> host round trip), ``update`` (one SAC update of every
 run). ``step`` is the Trainer's whole vector step, free-running; the line under each row splits its
 host wall time by :data:`mtlevy.train.loop.TIMERS` (unsynced: dispatches and host work, the wait for
-the done rows inside ``sim``). ``kernels`` counts the top-level
+the done rows inside ``host``). ``kernels`` counts the top-level
 operations of the compiled update that launch work (fusions, library calls, copies, loops), a lower
 bound on its kernel launches. Uses argparse only, so it runs where only JAX, flax and optax are.
 """
@@ -96,7 +96,7 @@ def measure(args, runs: int, precision: str) -> dict:
     wall, timers = timed_steps(tr, args.steps, sync=False)
     out["step"] = 1e3 * wall / args.steps
     # the free-running step's host wall time per section: dispatches and host work, except that
-    # "sim" also holds the wait for the done rows (where the host idles if the device is behind)
+    # "host" also holds the wait for the done rows (where the host idles if the device is behind)
     out["host_split"] = {k: 1e3 * v / args.steps for k, v in timers.items()}
     out["env_steps_per_s"] = runs * cfg.envs_per_run * 1e3 / out["step"]
     return out
