@@ -67,7 +67,7 @@ def measure(args, runs: int, precision: str) -> dict:
     tr, _ = warm_trainer(cfg, extra_steps=5)
     n = args.calls
     head, mode = tr.methods.decide(tr.episodes.reset)
-    decisions = tr.place.put_decisions(head, mode)
+    decisions = tr.place.put(tr.place.host_decisions(head, mode), tr.place.host_spec)  # already there
     s = tr.states
     box = {"key": s.key, "prev": s.prev_act, "states": s}
 

@@ -1,7 +1,8 @@
 """What one vector step of training costs in fixed overhead: the trainer's jitted dispatches, its
-explicit host <-> device transfers and its host syncs. Counted by wrapping the trainer's jitted
-functions and env steps and spying on ``jax.device_put`` / ``jax.device_get`` /
-``jax.block_until_ready``; implicit transfers are refused outright (``jax.transfer_guard("disallow")``).
+host <-> device transfers and its host syncs. Counted by wrapping the trainer's jitted functions and
+env steps (a numpy array among a call's arguments is an upload) and spying on ``jax.device_put`` /
+``jax.device_get`` / ``jax.block_until_ready``; any other implicit transfer is refused outright
+(``jax.transfer_guard("disallow")``, which the step lifts for host -> device around its actor call alone).
 
     with StepCounter(trainer) as c:       # used by bench/bench_step.py and tests/learn/test_step_counts.py
         for _ in range(n):
@@ -16,6 +17,7 @@ import contextlib
 from collections import Counter
 
 import jax
+import numpy as np
 
 
 class StepCounter(contextlib.AbstractContextManager):
@@ -28,6 +30,8 @@ class StepCounter(contextlib.AbstractContextManager):
         def counted(*a, **k):
             self.counts[what] += 1
             self.calls.append(name)
+            if what == "dispatches":  # a host array handed to a jitted call: the call uploads it
+                self.counts["h2d"] += sum(isinstance(x, np.ndarray) for x in jax.tree.leaves((a, k)))
             return fn(*a, **k)
 
         return counted

@@ -147,7 +147,8 @@ class ToyMT:
     def _checked(self, act):
         if self._state is None:
             raise RuntimeError("call reset() before step()")
-        act = jnp.asarray(act, jnp.float32)
+        if not (isinstance(act, jax.Array) and act.dtype == jnp.float32):  # a no-op convert costs a dispatch
+            act = jnp.asarray(act, jnp.float32)
         if act.shape != (self.n_envs, self.act_dim):
             raise ValueError(f"act must have shape {(self.n_envs, self.act_dim)}, got {act.shape}")
         return act

@@ -30,13 +30,25 @@ def test_a_training_step_makes_one_transfer_each_way(tmp_path, method):
 
 
 def test_the_guard_catches_an_implicit_transfer(tmp_path):
-    # The counter is not vacuous: a numpy array handed to a jitted function is an implicit transfer.
+    # The counter is not vacuous: outside the actor's call (where the step allows its one upload, the
+    # decisions) a numpy array handed to a jitted function is an implicit transfer, refused.
     tr = Trainer(toy_job(tmp_path, steps=10_000))
     tr.obs = tr.reset_envs()
     tr.step()
-    with StepCounter(tr), pytest.raises(Exception, match="[Dd]isallowed"):
-        s, decisions = tr.states, tr._put_decisions(*tr.methods.decide(tr.reset))
+    packed = np.asarray(tr.env.step_packed(tr.states.prev_act.reshape(-1, tr.env.act_dim)))
+    with StepCounter(tr), pytest.raises(Exception, match="[Dd]isallowed host-to-device"):
+        tr._to_host(packed)
+
+
+def test_the_counter_counts_a_second_upload_inside_the_actors_call(tmp_path):
+    # Where the step allows the decisions' upload, any other host array would travel too: counted.
+    tr = Trainer(toy_job(tmp_path, steps=10_000))
+    tr.obs = tr.reset_envs()
+    tr.step()
+    with StepCounter(tr) as c, jax.transfer_guard_host_to_device("allow"):
+        s, decisions = tr.states, tr._host_decisions(*tr.methods.decide(tr.reset))
         tr._act(s.sac.actor, s.sac.critic, s.key, s.prev_act, np.asarray(tr.obs), decisions, tr.qmp)
+    assert c.per_step(1)["h2d"] == 2.0 and c.calls == ["_act"], (c.counts, c.calls)
 
 
 @pytest.mark.parametrize("update_first", [False, True])
@@ -50,6 +62,6 @@ def test_the_host_waits_for_the_done_rows_only_after_the_learner_is_dispatched(t
         tr.step()
     with StepCounter(tr) as c:
         tr.step()
-    order = ["device_put", "_act", "_update", "step_packed", "_to_host", "_add"] if update_first else [
-        "device_put", "_act", "step_packed", "_to_host", "_learn"]  # fmt: skip
+    order = ["_act", "_update", "step_packed", "_to_host", "_add"] if update_first else [
+        "_act", "step_packed", "_to_host", "_learn"]  # fmt: skip
     assert c.calls == order + ["device_get"], c.calls

@@ -2,7 +2,8 @@
 :func:`train`.
 
     head, mode = methods.decide(reset)             # host: the explorers' decisions (N x 5 bytes/run)
-    act        = act(states, obs, decisions)       # device: one actor call, every env at its head
+    act        = act(states, obs, decisions)       # device: one actor call, every env at its head (it
+                                                   # takes the decisions from the host: the one upload)
     obs, ...   = env.step(act)                     # device: the batched simulation
     rows       = to_host(done, success, distances) # device: the done rows, sent to the host at once
     states     = learn(states, transitions)        # device: replay add and updates in one jitted call
@@ -91,11 +92,12 @@ class Trainer:
         t1 = clock()
         if self.t < cfg.warmup_steps:
             mode = np.full_like(mode, exploration.RANDOM)
-        decisions = place.put_decisions(head, mode)  # the step's one host -> device transfer
+        decisions = place.host_decisions(head, mode)
         s = self.states  # the actor reads only the networks it samples from, not the replay
-        key, prev_act, act = self._act(
-            s.sac.actor, s.sac.critic, s.key, s.prev_act, self.obs, decisions, self.qmp
-        )
+        with jax.transfer_guard_host_to_device("allow"):  # the step's one host -> device transfer
+            key, prev_act, act = self._act(
+                s.sac.actor, s.sac.critic, s.key, s.prev_act, self.obs, decisions, self.qmp
+            )
         self.states = s._replace(key=key, prev_act=prev_act)
         learning = self.t >= cfg.warmup_steps
         if learning and cfg.update_first:  # dispatched before the simulation, independent of it
@@ -237,8 +239,8 @@ class Trainer:
     def eval_envs(self) -> list:
         return self.eval_env.parts
 
-    def _put_decisions(self, head, mode):
-        return self.place.put_decisions(head, mode)
+    def _host_decisions(self, head, mode):
+        return self.place.host_decisions(head, mode)
 
     @property
     def reset(self) -> np.ndarray:

@@ -153,11 +153,12 @@ class Placement:
         """A host array onto the mesh, each device receiving only its part."""
         return jax.device_put(x, NamedSharding(self.mesh, spec))
 
-    def put_decisions(self, head: np.ndarray, mode: np.ndarray):
-        """The explorers' (R, N) heads and modes, in run order, onto the mesh in one transfer
-        (data parallel: each shard gets its env columns)."""
+    def host_decisions(self, head: np.ndarray, mode: np.ndarray) -> np.ndarray:
+        """The explorers' (R, N) heads and modes, in run order, as the one host array the actor's
+        jitted call takes (data parallel: each shard's env columns together). The call's own transfer
+        puts each device's part there: one transfer, at a tenth of ``jax.device_put``'s host time."""
         x = np.stack([head, mode]).astype(np.int32)
-        return self.put(x[..., self.train.cols] if self.data_parallel else x, self.host_spec)
+        return x[..., self.train.cols] if self.data_parallel else x
 
     def rows_to_run_order(self, host: np.ndarray) -> np.ndarray:
         """The host's copy of the per-step rows (..., R, N), each shard's env columns in run order."""
@@ -165,6 +166,8 @@ class Placement:
 
     def split(self, x) -> list:
         """Each device's block of a simulation-sharded array, in device order (no copy)."""
+        if len(self.devices) == 1:  # the array is the block (and its shards cost a tenth of a ms)
+            return [x]
         by_dev = {s.device: s.data for s in x.addressable_shards}
         return [by_dev[d] for d in self.devices]
 
