@@ -24,7 +24,8 @@
 # The second session got a host (an H100, 170 s to start) for its last budget only:
 #   carry .bench .whl   STAGES_RUNS="1 36" STAGES_PREC="tensorfloat32 bfloat16" bash bench/gpu_session.sh stages
 #   (the toy env needs none of the GPU wheels; 3 of the 4 cases in 90 s).
-# The third session (2026-12-17) got no host in 16 tries. Planned and still owed, in call order:
+# The third session (2026-12-17) got no host in 16 tries, nor the fourth (the same day, 20:31-22:20, 24
+# tries; each failed start costs ~90 s of device time). Planned and still owed, in call order:
 #   1 carry .gl .bench .whl .gpu/p1 .gpu/gpu    STAGES_RUNS="1 36" bash bench/gpu_session.sh stages profile
 #   2 carry .gpu/p2 .gpu/gpu                    bash bench/gpu_session.sh stages-xla
 #   3 carry .gl .gpu/p3 .gpu/gpu                ENVS_SIZES=1 TRAIN_RUNS="1 36" bash bench/gpu_session.sh \
