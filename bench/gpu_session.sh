@@ -25,7 +25,8 @@
 #   carry .bench .whl   STAGES_RUNS="1 36" STAGES_PREC="tensorfloat32 bfloat16" bash bench/gpu_session.sh stages
 #   (the toy env needs none of the GPU wheels; 3 of the 4 cases in 90 s).
 # The third session (2026-12-17) got no host in 16 tries, nor the fourth (the same day, 20:31-22:20, 24
-# tries; each failed start costs ~90 s of device time). Planned and still owed, in call order:
+# tries), nor the fifth (2026-12-18, 00:01-01:55: 16 failed starts, 5 refusals). A failed start costs
+# ~90 s of device time, so below ~1,000 s left the MT10 calls no longer fit. Still owed, in call order:
 #   1 carry .gl .bench .whl .gpu/p1 .gpu/gpu    STAGES_RUNS="1 36" bash bench/gpu_session.sh stages profile
 #   2 carry .gpu/p2 .gpu/gpu                    bash bench/gpu_session.sh stages-xla
 #   3 carry .gl .gpu/p3 .gpu/gpu                ENVS_SIZES=1 TRAIN_RUNS="1 36" bash bench/gpu_session.sh \
