@@ -21,6 +21,12 @@ This runs Meta-World 3.1.1 itself, with its pinned mujoco 3.3.0, and records:
 
 Nothing here is pickled; arrays are written with ``np.savez_compressed``.
 
+``--benchmark mt50 [--tasks a,b,...]`` writes one file per MT50 task, ``mt50/<task>.npz``, holding
+the same records for ``metaworld.MT50``: ``rand_vecs_seed{0,1}``; ``rng_seed{0,1}_*``, numpy's
+global generator state just before Meta-World draws that task's variations (so one task's draws can
+be checked without the 49 others); the golden ``random__*`` and ``expert__*`` trajectories; and
+``expert_success`` / ``expert_first_step`` for all 50 variations of seed 0.
+
 ``--expert-only --out DIR`` writes only ``expert.json``, under whichever mujoco runs the script:
 with the project's venv (mujoco 4.0.1) it measures Meta-World itself on the engine version that
 MuJoCo Warp follows (the weld setup adapted to mujoco 4's 12 ``eq_data`` entries).
@@ -155,16 +161,121 @@ def record_expert() -> dict:
     return result
 
 
+def _mt50_records(seed: int) -> tuple[metaworld.Benchmark, dict[str, tuple]]:
+    """metaworld.MT50(seed), and numpy's global generator state as each task's env was constructed
+    (just before its 50 resets draw the task's variations)."""
+    from metaworld import env_dict
+
+    states: dict[str, tuple] = {}
+    inits = {name: cls.__init__ for name, cls in env_dict.MT50_V3.items()}
+
+    def recording(name, init):
+        def __init__(self, *a, **kw):
+            states[name] = np.random.get_state()
+            init(self, *a, **kw)
+
+        return __init__
+
+    # the classes themselves stay (Meta-World pickles them into its tasks); only their __init__ records
+    for name, cls in env_dict.MT50_V3.items():
+        cls.__init__ = recording(name, inits[name])
+    try:
+        bench = metaworld.MT50(seed=seed)
+    finally:
+        for name, cls in env_dict.MT50_V3.items():
+            cls.__init__ = inits[name]
+    return bench, states
+
+
+def record_mt50(out_dir: str, names: list[str]) -> None:
+    rng = np.random.default_rng(1234)
+    benches = {s: _mt50_records(s) for s in (0, 1)}
+    os.makedirs(os.path.join(out_dir, "mt50"), exist_ok=True)
+    for name in names:
+        t0 = time.time()
+        rec: dict[str, np.ndarray] = {}
+        for seed, (bench, states) in benches.items():
+            vecs = [np.array(pickle_free_rand_vec(bench, t), dtype=np.float64) for t in bench.train_tasks
+                    if t.env_name == name]  # fmt: skip
+            rec[f"rand_vecs_seed{seed}"] = np.stack(vecs)
+            kind, keys, pos, has_gauss, cached = states[name]
+            rec[f"rng_seed{seed}_keys"] = np.asarray(keys, dtype=np.uint32)
+            rec[f"rng_seed{seed}_pos"] = np.array(pos)
+            rec[f"rng_seed{seed}_has_gauss"] = np.array(has_gauss)
+            rec[f"rng_seed{seed}_cached_gaussian"] = np.array(cached)
+        bench = benches[0][0]
+        policy = ENV_POLICY_MAP[name]()
+        for kind, variation in zip(("random", "expert"), GOLDEN_VARIATIONS, strict=True):
+            env = _make_env(bench, name, variation)
+            if kind == "random":
+                acts, obs, rew, suc = _rollout(env, actions=rng.uniform(-1, 1, size=(GOLDEN_STEPS, 4)))
+            else:
+                acts, obs, rew, suc = _rollout(env, policy=policy)
+            for field, value in zip(("actions", "obs", "reward", "success"), (acts, obs, rew, suc), strict=True):
+                rec[f"{kind}__{field}"] = value
+            rec[f"{kind}__variation"] = np.array(variation)
+            env.close()
+        succ, first = _expert_episodes(bench, name)
+        rec["expert_success"], rec["expert_first_step"] = np.array(succ), np.array(first)
+        rec["expert_horizon"] = np.array(EXPERT_HORIZON)
+        rec["mujoco_version"] = np.array(mujoco.__version__)
+        np.savez_compressed(os.path.join(out_dir, "mt50", f"{name.removesuffix('-v3')}.npz"), **rec)
+        print(f"{name:28s} expert success {np.mean(succ):.2f} ({time.time() - t0:.0f}s)", flush=True)
+
+
+def pickle_free_rand_vec(bench: metaworld.Benchmark, task) -> np.ndarray:
+    """A task's frozen variation vector, read off an env it is set on (Meta-World's Task stores its
+    data pickled; set_task is Meta-World's own reader of it)."""
+    env = bench.train_classes[task.env_name]()
+    env.set_task(task)
+    vec = np.array(env._last_rand_vec, dtype=np.float64)
+    env.close()
+    return vec
+
+
+def _expert_episodes(bench: metaworld.Benchmark, name: str) -> tuple[list[bool], list[int]]:
+    """The scripted expert on every variation of `bench` (success at any step within the horizon)."""
+    policy = ENV_POLICY_MAP[name]()
+    env = bench.train_classes[name]()
+    env.max_path_length = 500
+    succ, first = [], []
+    for task in (t for t in bench.train_tasks if t.env_name == name):
+        env.set_task(task)
+        obs, _ = env.reset()
+        hit = -1
+        for t in range(EXPERT_HORIZON):
+            obs, _, _, _, info = env.step(policy.get_action(obs.copy()))
+            if info["success"]:
+                hit = t
+                break
+        succ.append(hit >= 0)
+        first.append(hit)
+    env.close()
+    return succ, first
+
+
 def main() -> None:
     here = os.path.dirname(os.path.abspath(__file__))
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=os.path.join(here, "..", "tests", "fixtures", "metaworld"))
     ap.add_argument("--expert-only", action="store_true", help="write only expert.json")
+    ap.add_argument("--benchmark", choices=("mt10", "mt50"), default="mt10")
+    ap.add_argument("--tasks", default="", help="mt50: comma-separated task names (default: all fifty)")
     args = ap.parse_args()
     os.makedirs(args.out, exist_ok=True)
     t0 = time.time()
     if int(mujoco.__version__.split(".")[0]) >= 4:
         _adapt_weld_to_mujoco4()
+    if args.benchmark == "mt50":
+        from metaworld.env_dict import MT50_V3
+
+        names = [n if n.endswith("-v3") else f"{n}-v3" for n in args.tasks.split(",") if n] or list(MT50_V3)
+        unknown = sorted(set(names) - set(MT50_V3))
+        if unknown:
+            ap.error(f"--tasks: unknown MT50 tasks {unknown}")
+        record_mt50(args.out, names)
+        print(f"fixtures written to {args.out}/mt50 in {time.time() - t0:.0f}s")
+        return
     if args.expert_only:
         _write_expert(args.out)
         return

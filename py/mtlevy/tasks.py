@@ -64,8 +64,11 @@ __all__ = [
     "DESCRIPTIONS_PATH",
     "EMBEDDINGS_PATH",
     "EMBEDDING_DIM",
+    "BENCHMARKS",
     "MT10_ENV_IDS",
     "MT10_TASKS",
+    "MT50_ENV_IDS",
+    "MT50_TASKS",
     "PAPER_NEIGHBORS",
     "canonical_task_name",
     "embed_descriptions",
@@ -73,6 +76,7 @@ __all__ = [
     "load_embeddings",
     "main",
     "mt10_task_name",
+    "task_name",
 ]
 
 #: The ten MT10 tasks, in Meta-World v3 order.
@@ -91,6 +95,24 @@ MT10_TASKS: tuple[str, ...] = (
 
 #: The Meta-World environment ids of :data:`MT10_TASKS`, same order.
 MT10_ENV_IDS: tuple[str, ...] = tuple(f"{name}-v3" for name in MT10_TASKS)
+
+#: The fifty MT50 tasks, in Meta-World v3 order (``metaworld.env_dict.ALL_V3_ENVIRONMENTS``, the order
+#: ``metaworld.MT50(seed)`` draws their variations in).
+MT50_TASKS: tuple[str, ...] = (
+    "assembly", "basketball", "bin-picking", "box-close", "button-press-topdown",
+    "button-press-topdown-wall", "button-press", "button-press-wall", "coffee-button", "coffee-pull",
+    "coffee-push", "dial-turn", "disassemble", "door-close", "door-lock", "door-open", "door-unlock",
+    "hand-insert", "drawer-close", "drawer-open", "faucet-open", "faucet-close", "hammer",
+    "handle-press-side", "handle-press", "handle-pull-side", "handle-pull", "lever-pull",
+    "pick-place-wall", "pick-out-of-hole", "pick-place", "plate-slide", "plate-slide-side",
+    "plate-slide-back", "plate-slide-back-side", "peg-insert-side", "peg-unplug-side", "soccer",
+    "stick-push", "stick-pull", "push", "push-wall", "push-back", "reach", "reach-wall", "shelf-place",
+    "sweep-into", "sweep", "window-open", "window-close",
+)  # fmt: skip
+MT50_ENV_IDS: tuple[str, ...] = tuple(f"{name}-v3" for name in MT50_TASKS)
+
+#: The benchmarks mtlevy runs: name -> its tasks, in the order Meta-World draws their variations.
+BENCHMARKS: dict[str, tuple[str, ...]] = {"mt10": MT10_TASKS, "mt50": MT50_TASKS}
 
 #: The three MT10 tasks the paper singles out as hard; results report them apart.
 HARD_TASKS: tuple[str, ...] = ("push", "pick-place", "door-open")
@@ -130,10 +152,16 @@ def canonical_task_name(name: str) -> str:
     return _VERSION_SUFFIX.sub("", name.strip())
 
 
+def task_name(name: str, tasks: Sequence[str] = MT10_TASKS) -> str | None:
+    """The task of ``tasks`` that ``name`` names, given as a task name (``"pick-place"``) or as
+    Meta-World's v3 id (``"pick-place-v3"``); None when it names none (another version's id included)."""
+    tasks = tuple(tasks)
+    return dict(zip(tasks + tuple(f"{t}-v3" for t in tasks), tasks * 2, strict=True)).get(name)
+
+
 def mt10_task_name(name: str) -> str | None:
-    """The MT10 task ``name`` names, given as a task name (``"pick-place"``) or as Meta-World's v3 id
-    (``"pick-place-v3"``); None when it names no MT10 task (another version's id included)."""
-    return dict(zip(MT10_TASKS + MT10_ENV_IDS, MT10_TASKS * 2, strict=True)).get(name)
+    """:func:`task_name` among the MT10 tasks."""
+    return task_name(name, MT10_TASKS)
 
 
 def _check_task_names(task_names: Sequence[str]) -> list[str]:

@@ -13,6 +13,33 @@ import pytest
 
 FIXTURES = Path(__file__).parent.parent / "fixtures" / "metaworld"
 GOLDEN_KINDS = ("random", "expert")  # the golden trajectories' action sources, per task
+# Golden-trajectory tolerances of MT10 and MT50 (measured errors: test_parity.py's docstring).
+RESET_OBS_TOL = 1e-3
+EARLY_STEPS = 10
+EARLY_OBS_TOL, EARLY_REW_TOL = 5e-3, 0.1
+LATE_OBS_TOL = {"random": 5e-3, "expert": 0.05}
+LATE_REW_TOL = {"random": 0.1, "expert": 2.5}
+LATE_REW_MEAN_TOL = 0.5
+REW_OFF, REW_OFF_STEPS_MAX, REW_MEDIAN_TOL = 0.1, 10, 0.01  # steps whose reward error exceeds REW_OFF
+SUCCESS_MISMATCH_MAX = 3
+
+
+def assert_golden_close(key: str, kind: str, got: dict, ref_obs, ref_rew, ref_succ) -> None:
+    """The port's replay `got` ({obs, reward, success}) of one golden trajectory within the tolerances
+    above (their measurements: test_parity.py's docstring)."""
+    obs_err = np.abs(got["obs"] - ref_obs).max(axis=1)  # (T + 1,)
+    rew_err = np.abs(got["reward"] - ref_rew)  # (T,)
+    assert obs_err[0] <= RESET_OBS_TOL, f"{key}: reset obs error {obs_err[0]:.2e}"
+    assert obs_err[1 : EARLY_STEPS + 1].max() <= EARLY_OBS_TOL, f"{key}: early obs {obs_err[1:11].max():.2e}"
+    assert rew_err[:EARLY_STEPS].max() <= EARLY_REW_TOL, f"{key}: early reward {rew_err[:10].max():.3f}"
+    assert obs_err[EARLY_STEPS + 1 :].max() <= LATE_OBS_TOL[kind], f"{key}: late obs {obs_err[11:].max():.2e}"
+    assert rew_err.max() <= LATE_REW_TOL[kind], f"{key}: reward {rew_err.max():.3f}"
+    assert rew_err.mean() <= LATE_REW_MEAN_TOL, f"{key}: mean reward error {rew_err.mean():.3f}"
+    off = int((rew_err > REW_OFF).sum())
+    assert off <= REW_OFF_STEPS_MAX, f"{key}: reward off by more than {REW_OFF} on {off} steps"
+    assert np.median(rew_err) <= REW_MEDIAN_TOL, f"{key}: median reward error {np.median(rew_err):.2e}"
+    mismatch = int((got["success"] != ref_succ).sum())
+    assert mismatch <= SUCCESS_MISMATCH_MAX, f"{key}: success differs on {mismatch} steps"
 
 
 def _load(name: str):
@@ -84,3 +111,9 @@ def _quiet_policy_warnings():
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message="Constant\\(s\\) may be too high")
         yield
+
+
+@pytest.fixture(scope="session")
+def golden_close():
+    """`assert_golden_close(key, kind, got, ref_obs, ref_reward, ref_success)`."""
+    return assert_golden_close

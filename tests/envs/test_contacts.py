@@ -13,7 +13,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from mtlevy.envs.scene import load_model, mt10_reset_table, warp_model
+from mtlevy.envs.scene import load_model, reset_table, warp_model
 from mtlevy.envs.tasks import TASKS
 from mtlevy.envs.types import ACTION_SCALE, FRAME_SKIP
 from mtlevy.tasks import mt10_task_name
@@ -31,7 +31,7 @@ def c_state(name: str, steps: int, golden) -> tuple[mujoco.MjModel, mujoco.MjDat
     reset of that trajectory's variation (actions applied as SawyerXYZEnv.step does)."""
     spec, key = TASKS[mt10_task_name(name)], f"{name}__expert"  # the fixtures key Meta-World's ids
     v = int(golden[key + "__variation"])
-    table = mt10_reset_table(spec.name, 0)
+    table = reset_table("mt10", spec.name, 0)
     m = load_model(spec)
     if spec.moved_body:
         m.body_pos[m.body(spec.moved_body).id] = table.body_pos[v]

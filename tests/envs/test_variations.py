@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from mtlevy.envs import MT10_ENV_IDS, MT10_TASKS, mt10_variations
-from mtlevy.envs.scene import mt10_reset_table, quat_xyzw_from_mat
+from mtlevy.envs.scene import quat_xyzw_from_mat, reset_table
 
 # Meta-World's reset ends after 250 mocap-driven physics steps. Run on mujoco 3.3.0 our host
 # reset reproduces Meta-World's first observation to 2.4e-8 (float32 constants); on mujoco
@@ -29,7 +29,7 @@ def test_variations_depend_on_seed():
 
 @pytest.mark.parametrize("name", MT10_TASKS)
 def test_reset_table_matches_metaworld_first_obs(name, golden, golden_kinds):
-    table = mt10_reset_table(name, 0)
+    table = reset_table("mt10", name, 0)
     for kind in golden_kinds:
         key = f"{name}-v3__{kind}"
         k = int(golden[key + "__variation"])

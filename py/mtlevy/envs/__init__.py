@@ -1,7 +1,8 @@
-"""Meta-World MT10 (v3) as one batched environment on MuJoCo Warp (CUDA, or Warp's CPU device).
+"""Meta-World's MT10 and MT50 (v3) as batched environments on MuJoCo Warp (CUDA, or Warp's CPU device).
 
     env = mtlevy.envs.MT10(envs_per_task=4, reward="dense", horizon=150, seed=0, device="cpu")
     obs = env.reset()                                          # (N, 39), N = 10 * envs_per_task
+    # mtlevy.envs.MT50(...): the same for all fifty tasks, N = 50 * envs_per_task
     obs, reward, terminated, truncated, info = env.step(act)   # act (N, 4) in [-1, 1]
 
 See `mtlevy.envs.types` for the array contract. `MT10Vector` (`mtlevy.envs.gym`) is the same env as a
@@ -12,13 +13,15 @@ See `mtlevy.envs.types` for the array contract. `MT10Vector` (`mtlevy.envs.gym`)
 import importlib
 from typing import Any
 
-from mtlevy.tasks import MT10_ENV_IDS, MT10_TASKS
+from mtlevy.tasks import MT10_ENV_IDS, MT10_TASKS, MT50_ENV_IDS, MT50_TASKS
 
 from .types import ACT_DIM, GYM_ID, OBS_DIM, StepInfo, TaskSpec
 
 # The simulation (Warp, MuJoCo) and Gymnasium load on first use, so the toy env and the learner run
 # on a host without them.
-_LAZY = {"MT10": ".mt10", "MT10Vector": ".gym", "TASKS": ".tasks", "mt10_variations": ".variations"}
+_LAZY = {"MT10": ".benchmark", "MT50": ".benchmark", "ENVS": ".benchmark", "MetaWorldEnv": ".benchmark",
+         "MT10Vector": ".gym", "TASKS": ".tasks", "mt10_variations": ".variations",
+         "benchmark_variations": ".variations"}  # fmt: skip
 
 
 def __getattr__(name: str) -> Any:
@@ -28,8 +31,9 @@ def __getattr__(name: str) -> Any:
 
 
 __all__ = [
-    "ACT_DIM", "GYM_ID", "MT10", "MT10_ENV_IDS", "MT10_TASKS", "MT10Vector", "OBS_DIM", "TASKS", "StepInfo",
-    "TaskSpec", "mt10_variations",
+    "ACT_DIM", "ENVS", "GYM_ID", "MT10", "MT10_ENV_IDS", "MT10_TASKS", "MT10Vector", "MT50", "MT50_ENV_IDS",
+    "MT50_TASKS", "MetaWorldEnv", "OBS_DIM", "TASKS", "StepInfo", "TaskSpec", "benchmark_variations",
+    "mt10_variations",
 ]  # fmt: skip
 
 try:  # gymnasium.make_vec("mtlevy/MT10-v0", ...); the entry point is a string, so nothing loads now

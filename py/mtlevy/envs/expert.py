@@ -52,25 +52,30 @@ def expert_success_rates(
     device: str = "cpu",
     benchmark_seed: int = 0,
     variations=None,
+    benchmark: str = "mt10",
+    variation_vectors=None,
 ) -> dict[str, list[bool]]:
     """Per-episode success of Meta-World's scripted expert in the port: one world per task and
     episode, success = the success flag at any step within `horizon` (Meta-World's evaluation
     convention). `variations` (ints in [0, 50)) fixes each task's episodes' variations, else they
-    are drawn at random. All tasks run in one MT10 batch (a step on Warp costs mostly per launch,
-    not per world), until every episode succeeded or the horizon."""
+    are drawn at random. All tasks run in one batch of `benchmark` ("mt10", "mt50"; a step on Warp
+    costs mostly per launch, not per world), until every episode succeeded or the horizon.
+    `variation_vectors` is passed to the env (`mtlevy.envs.MetaWorldEnv`)."""
     import warnings
 
     import numpy as np
 
-    from mtlevy.tasks import mt10_task_name
+    from mtlevy.tasks import task_name
 
-    from .mt10 import MT10
+    from .benchmark import ENVS
 
     warnings.filterwarnings("ignore", message="Constant\\(s\\) may be too high")  # Meta-World's own
     n = episodes if variations is None else len(variations)
-    env = MT10(envs_per_task={name: n for name in names}, horizon=horizon, seed=seed, device=device,
-               benchmark_seed=benchmark_seed)  # fmt: skip
-    task = [env.task_names[k] for k in env.task]  # worlds grouped by task, in MT10 order
+    env = ENVS[benchmark](
+        envs_per_task={name: n for name in names}, horizon=horizon, seed=seed, device=device,
+        benchmark_seed=benchmark_seed, variation_vectors=variation_vectors,
+    )  # fmt: skip
+    task = [env.task_names[k] for k in env.task]  # worlds grouped by task, in the benchmark's order
     pols = [expert_policy(name) for name in task]
     forced = None if variations is None else np.tile(np.asarray(variations), env.num_envs // n)
     obs = np.asarray(env.reset(variation=forced))
@@ -84,4 +89,4 @@ def expert_success_rates(
         if hit.all():
             break
     task = np.array(task)
-    return {name: hit[task == mt10_task_name(name)].tolist() for name in names}
+    return {name: hit[task == task_name(name, env.task_names)].tolist() for name in names}

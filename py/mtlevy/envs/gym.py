@@ -37,7 +37,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 
 from mtlevy.tasks import MT10_TASKS
 
-from .mt10 import MT10
+from .benchmark import MT10
 from .tasks import TASKS
 from .types import ACT_DIM, FRAME_DIM, FRAME_SKIP, HAND_SPACE_HIGH, HAND_SPACE_LOW, OBS_DIM
 

@@ -10,8 +10,10 @@ import warp as wp
 
 from .types import ACTION_SCALE, AUX_JOINT, AUX_LPAD, AUX_RPAD, AUX_SITE0, AUX_TCP, CST_TARGET, FRAME_DIM
 
-POS_BODY, POS_GEOM, POS_SITE = 0, 1, 2
-QUAT_ZERO, QUAT_BODY, QUAT_GEOM_MAT, QUAT_SITE_MAT = 0, 1, 2, 3
+POS_NONE, POS_BODY, POS_GEOM, POS_SITE = -1, 0, 1, 2
+# Meta-World's object quaternions: zeros, a body's xquat (w, x, y, z), scipy's (x, y, z, w) of a geom's,
+# site's or body's rotation matrix, or the constant (1, 0, 0, 0).
+QUAT_ZERO, QUAT_BODY, QUAT_GEOM_MAT, QUAT_SITE_MAT, QUAT_BODY_MAT, QUAT_IDENTITY = 0, 1, 2, 3, 4, 5
 _INV_SQRT2 = 0.7071067811865476
 
 
@@ -100,6 +102,13 @@ class ObsSpec:
     pos_off: wp.vec3
     quat_kind: int
     quat_id: int
+    pos2_kind: int  # the second object (POS_NONE: none, its 7 values stay zero)
+    pos2_id: int
+    pos2_off: wp.vec3
+    quat2_kind: int
+    quat2_id: int
+    dial_qadr: int  # >= 0: the first object's position moves round a dial of this joint
+    dial_radius: float
     site0: int
     site1: int
     site2: int
@@ -129,6 +138,51 @@ def _clip_frame(v: float, j: int, s: ObsSpec) -> float:
     return v
 
 
+@wp.func
+def _obj_pos(
+    i: int,
+    kind: int,
+    oid: int,
+    off: wp.vec3,
+    xpos: wp.array2d[wp.vec3],
+    geom_xpos: wp.array2d[wp.vec3],
+    site_xpos: wp.array2d[wp.vec3],
+) -> wp.vec3:
+    pos = wp.vec3(0.0)
+    if kind == POS_BODY:
+        pos = xpos[i, oid]
+    elif kind == POS_GEOM:
+        pos = geom_xpos[i, oid]
+    else:
+        pos = site_xpos[i, oid]
+    return pos + off
+
+
+@wp.func
+def _obj_quat(
+    i: int,
+    kind: int,
+    oid: int,
+    xquat: wp.array2d[wp.quat],
+    xmat: wp.array2d[wp.mat33],
+    geom_xmat: wp.array2d[wp.mat33],
+    site_xmat: wp.array2d[wp.mat33],
+) -> wp.vec4:
+    q = wp.vec4(0.0)
+    if kind == QUAT_BODY:
+        bq = xquat[i, oid]
+        q = wp.vec4(bq[0], bq[1], bq[2], bq[3])
+    elif kind == QUAT_GEOM_MAT:
+        q = _quat_xyzw_from_mat(geom_xmat[i, oid])
+    elif kind == QUAT_SITE_MAT:
+        q = _quat_xyzw_from_mat(site_xmat[i, oid])
+    elif kind == QUAT_BODY_MAT:
+        q = _quat_xyzw_from_mat(xmat[i, oid])
+    elif kind == QUAT_IDENTITY:
+        q = wp.vec4(1.0, 0.0, 0.0, 0.0)
+    return q
+
+
 @wp.kernel
 def observe(
     s: ObsSpec,
@@ -138,6 +192,7 @@ def observe(
     qvel: wp.array2d[float],
     xpos: wp.array2d[wp.vec3],
     xquat: wp.array2d[wp.quat],
+    xmat: wp.array2d[wp.mat33],
     geom_xpos: wp.array2d[wp.vec3],
     geom_xmat: wp.array2d[wp.mat33],
     site_xpos: wp.array2d[wp.vec3],
@@ -162,28 +217,24 @@ def observe(
     frame = wp.vector(dtype=float, length=FRAME_DIM)
     hand = xpos[i, s.hand]
     gap = wp.length(xpos[i, s.rclaw] - xpos[i, s.lclaw]) / 0.1
-    pos = wp.vec3(0.0)
-    if s.pos_kind == POS_BODY:
-        pos = xpos[i, s.pos_id]
-    elif s.pos_kind == POS_GEOM:
-        pos = geom_xpos[i, s.pos_id]
-    else:
-        pos = site_xpos[i, s.pos_id]
-    pos = pos + s.pos_off
-    q = wp.vec4(0.0)
-    if s.quat_kind == QUAT_BODY:
-        bq = xquat[i, s.quat_id]
-        q = wp.vec4(bq[0], bq[1], bq[2], bq[3])
-    elif s.quat_kind == QUAT_GEOM_MAT:
-        q = _quat_xyzw_from_mat(geom_xmat[i, s.quat_id])
-    elif s.quat_kind == QUAT_SITE_MAT:
-        q = _quat_xyzw_from_mat(site_xmat[i, s.quat_id])
+    pos = _obj_pos(i, s.pos_kind, s.pos_id, s.pos_off, xpos, geom_xpos, site_xpos)
+    if s.dial_qadr >= 0:
+        angle = qpos[i, s.dial_qadr]
+        pos = pos + s.dial_radius * wp.vec3(wp.sin(angle), -wp.cos(angle), 0.0)
+    q = _obj_quat(i, s.quat_kind, s.quat_id, xquat, xmat, geom_xmat, site_xmat)
     for j in range(3):
         frame[j] = hand[j]
         frame[4 + j] = pos[j]
     frame[3] = wp.clamp(gap, 0.0, 1.0)
     for j in range(4):
         frame[7 + j] = q[j]
+    if s.pos2_kind != POS_NONE:
+        pos2 = _obj_pos(i, s.pos2_kind, s.pos2_id, s.pos2_off, xpos, geom_xpos, site_xpos)
+        q2 = _obj_quat(i, s.quat2_kind, s.quat2_id, xquat, xmat, geom_xmat, site_xmat)
+        for j in range(3):
+            frame[11 + j] = pos2[j]
+        for j in range(4):
+            frame[14 + j] = q2[j]
     for j in range(FRAME_DIM):
         if not _finite(frame[j]):
             ok = False

@@ -19,7 +19,7 @@ import numpy as np
 from .assets import xml_path
 from .tasks import TASKS
 from .types import CST_DIM, CST_EXTRA, CST_INIT_TCP, CST_OBJ_INIT, CST_TARGET, FRAME_DIM, FRAME_SKIP, TaskSpec
-from .variations import mt10_variations
+from .variations import benchmark_variations
 
 HAND_RESET_STEPS = 50
 # The mocap weld as Meta-World sets it (SawyerMocapBase.reset_mocap_welds): zero anchor and
@@ -106,18 +106,27 @@ class HostCtx:
         if forward:
             self.forward()
 
-    def obs_pos(self) -> np.ndarray:
-        kind, name, offset = self.spec.obs_pos
+    def obs_pos(self, pos=None) -> np.ndarray:
+        """An observed object's position (default: the first object's, with its dial offset)."""
+        kind, name, offset = self.spec.obs_pos if pos is None else pos
         src = {"body": self.data.body, "geom": self.data.geom, "site": self.data.site}[kind]
-        return src(name).xpos.copy() + np.asarray(offset)
+        out = src(name).xpos.copy() + np.asarray(offset)
+        if pos is None and self.spec.obs_dial is not None:
+            joint, radius = self.spec.obs_dial
+            angle = float(self.data.joint(joint).qpos[0])
+            out += radius * np.array([np.sin(angle), -np.cos(angle), 0.0])
+        return out
 
-    def obs_quat(self) -> np.ndarray:
-        kind, name = self.spec.obs_quat
+    def obs_quat(self, quat=None) -> np.ndarray:
+        """An observed object's quaternion, as Meta-World writes it (default: the first object's)."""
+        kind, name = self.spec.obs_quat if quat is None else quat
         if kind == "zero":
             return np.zeros(4)
+        if kind == "identity":
+            return np.array([1.0, 0.0, 0.0, 0.0])
         if kind == "body_quat":
             return self.data.body(name).xquat.copy()
-        src = self.data.geom if kind == "geom_mat" else self.data.site
+        src = {"geom_mat": self.data.geom, "site_mat": self.data.site, "body_mat": self.data.body}[kind]
         return quat_xyzw_from_mat(src(name).xmat)
 
     def frame(self) -> np.ndarray:
@@ -129,6 +138,9 @@ class HostCtx:
         out[3] = gripper
         out[4:7] = self.obs_pos()
         out[7:11] = self.obs_quat()
+        if self.spec.obs_pos2 is not None:
+            out[11:14] = self.obs_pos(self.spec.obs_pos2)
+            out[14:18] = self.obs_quat(self.spec.obs_quat2)
         return out
 
 
@@ -179,7 +191,7 @@ def build_reset_table(spec: TaskSpec, vecs: np.ndarray) -> ResetTable:
         if body_id >= 0:
             # Meta-World moves the body in its first reset_model call, so the hand reset of
             # the second call already runs in the placed scene.
-            model.body_pos[body_id] = vec[-3:]
+            model.body_pos[body_id] = vec[-3:] if spec.moved_body_pos is None else spec.moved_body_pos(vec)
         hand_reset(spec, model, data)
         ctx = HostCtx(spec, model, data)
         out = spec.prepare(ctx, vec)
@@ -216,8 +228,9 @@ def build_reset_table(spec: TaskSpec, vecs: np.ndarray) -> ResetTable:
 
 
 @cache
-def mt10_reset_table(name: str, seed: int) -> ResetTable:
-    return build_reset_table(TASKS[name], mt10_variations(seed)[name])
+def reset_table(benchmark: str, name: str, seed: int) -> ResetTable:
+    """Task ``name``'s reset table for the variations ``metaworld.<benchmark>(seed)`` gives it."""
+    return build_reset_table(TASKS[name], benchmark_variations(benchmark, seed)[name])
 
 
 def stack_reset_tables(tables: list[ResetTable]) -> ResetTable:

@@ -80,7 +80,9 @@ def unpack(packed, obs_dim: int = OBS_DIM) -> dict:
 
 
 ObsPosKind = Literal["body", "geom", "site"]
-ObsQuatKind = Literal["zero", "body_quat", "geom_mat", "site_mat"]
+# "body_quat": a body's xquat (w, x, y, z); "*_mat": scipy's (x, y, z, w) of a rotation matrix;
+# "identity": Meta-World's constant (1, 0, 0, 0)
+ObsQuatKind = Literal["zero", "body_quat", "geom_mat", "site_mat", "body_mat", "identity"]
 
 
 class StepInfo(TypedDict):
@@ -126,3 +128,12 @@ class TaskSpec:
     aux_joint: str | None = None
     hand_low: tuple[float, float, float] = (-0.5, 0.40, 0.05)
     hand_high: tuple[float, float, float] = (0.5, 1.0, 0.5)
+    # the second observed object (obs[11:18]; zeros when None), as obs_pos / obs_quat
+    obs_pos2: tuple[ObsPosKind, str, tuple[float, float, float]] | None = None
+    obs_quat2: tuple[ObsQuatKind, str] = ("zero", "")
+    # (joint, radius): the first object's position moves round that joint's dial (dial-turn)
+    obs_dial: tuple[str, float] | None = None
+    # where `moved_body` goes for a variation vector (default: the vector's last three values)
+    moved_body_pos: Callable[[Any], Any] | None = None
+    # Meta-World's redraw condition of the variation vector (beyond min_separation): redraw while true
+    redraw: Callable[[Any], bool] | None = None

@@ -1,38 +1,26 @@
-"""Registry of the MT10 tasks: one module per task with its reset, reward and success."""
+"""Registry of the Meta-World v3 tasks: one module per task (its name with "_" for "-") holding the
+task's `SPEC`: its scene, reset, reward and success."""
 
 from __future__ import annotations
 
-from mtlevy.tasks import MT10_TASKS
+import importlib
+import importlib.util
+
+from mtlevy.tasks import MT50_TASKS
 
 from ..types import TaskSpec
-from . import (
-    button_press_topdown,
-    door_open,
-    drawer_close,
-    drawer_open,
-    peg_insert_side,
-    pick_place,
-    push,
-    reach,
-    window_close,
-    window_open,
-)
 
-_MODULES = (
-    reach,
-    push,
-    pick_place,
-    door_open,
-    drawer_open,
-    drawer_close,
-    button_press_topdown,
-    peg_insert_side,
-    window_open,
-    window_close,
-)
-# keyed by task name (mtlevy.tasks.MT10_TASKS, no "-v3"), in Meta-World's MT10 order
-# (metaworld.env_dict.MT10_V3); env.task indexes into this.
-TASKS: dict[str, TaskSpec] = {m.SPEC.name: m.SPEC for m in _MODULES}
-assert tuple(TASKS) == MT10_TASKS, "the task modules must be listed in Meta-World's MT10 order"
+
+def _module_name(task: str) -> str:
+    return f"{__name__}.{task.replace('-', '_')}"
+
+
+# keyed by task name (mtlevy.tasks.MT50_TASKS, no "-v3"), in Meta-World's MT50 order
+TASKS: dict[str, TaskSpec] = {
+    name: importlib.import_module(_module_name(name)).SPEC
+    for name in MT50_TASKS
+    if importlib.util.find_spec(_module_name(name)) is not None
+}
+assert all(spec.name == name for name, spec in TASKS.items()), "a task module's SPEC names another task"
 
 __all__ = ["TASKS"]

@@ -1,10 +1,10 @@
-"""MT10 of Meta-World v3 as one batched environment on MuJoCo Warp.
+"""Meta-World v3 benchmarks (MT10, MT50) as one batched environment on MuJoCo Warp.
 
 One MuJoCo Warp model per task scene, `envs_per_task` worlds each. A step is, per task group:
 apply the action to the mocap and gripper, `frame_skip` physics steps, kinematics, observation,
 the task's v2 reward, episode bookkeeping, and an in-place reset of finished worlds from the
 task's precomputed reset table. Everything stays on the device; on CUDA the whole step is
-captured once as a CUDA graph, with each task group on its own stream so the ten scenes run
+captured once as a CUDA graph, with each task group on its own stream so the scenes run
 concurrently rather than one after the other.
 """
 
@@ -18,10 +18,10 @@ import mujoco
 import numpy as np
 import warp as wp
 
-from mtlevy.tasks import MT10_ENV_IDS, MT10_TASKS, mt10_task_name
+from mtlevy.tasks import BENCHMARKS, MT10_ENV_IDS, MT10_TASKS, MT50_ENV_IDS, MT50_TASKS, task_name
 
 from . import kernels as K
-from .scene import ResetTable, load_model, mt10_reset_table, stack_reset_tables, warp_model
+from .scene import ResetTable, build_reset_table, load_model, reset_table, stack_reset_tables, warp_model
 from .tasks import TASKS
 from .types import (
     ACT_DIM,
@@ -46,7 +46,22 @@ _QUAT_KIND = {
     "body_quat": K.QUAT_BODY,
     "geom_mat": K.QUAT_GEOM_MAT,
     "site_mat": K.QUAT_SITE_MAT,
+    "body_mat": K.QUAT_BODY_MAT,
+    "identity": K.QUAT_IDENTITY,
 }
+_LOOKUP = {"body": "body", "geom": "geom", "site": "site", "body_quat": "body", "geom_mat": "geom",
+           "site_mat": "site", "body_mat": "body"}  # fmt: skip
+
+
+def _obj_ids(mjm: mujoco.MjModel, pos, quat) -> tuple[int, int, wp.vec3, int, int]:
+    """An observed object's (position kind, id, offset, quaternion kind, id) for `K.ObsSpec`."""
+    kind, name, off = pos
+    qkind, qname = quat
+    pid = getattr(mjm, _LOOKUP[kind])(name).id
+    qid = getattr(mjm, _LOOKUP[qkind])(qname).id if qkind in _LOOKUP else -1
+    return _POS_KIND[kind], pid, wp.vec3(*off), _QUAT_KIND[qkind], qid
+
+
 _OUT_FLOAT = ("reward", "ee_to_obj", "obj_to_goal", "ee_to_goal")
 _OUT_FLAG = ("success", "terminated", "truncated", "sim_blowup", "bad_action")
 # MuJoCo Warp Data fields that carry over from one physics step to the next: mj_getState's
@@ -86,14 +101,14 @@ def _obs_spec(spec: TaskSpec, mjm: mujoco.MjModel) -> K.ObsSpec:
     s.hand, s.rclaw, s.lclaw = mjm.body("hand").id, mjm.body("rightclaw").id, mjm.body("leftclaw").id
     s.lpad, s.rpad = mjm.body("leftpad").id, mjm.body("rightpad").id
     s.ree, s.lee = mjm.site("rightEndEffector").id, mjm.site("leftEndEffector").id
-    kind, name, off = spec.obs_pos
-    s.pos_kind = _POS_KIND[kind]
-    s.pos_id = {"body": mjm.body, "geom": mjm.geom, "site": mjm.site}[kind](name).id
-    s.pos_off = wp.vec3(*off)
-    qkind, qname = spec.obs_quat
-    s.quat_kind = _QUAT_KIND[qkind]
-    lookup = {"body_quat": mjm.body, "geom_mat": mjm.geom, "site_mat": mjm.site}
-    s.quat_id = -1 if qkind == "zero" else lookup[qkind](qname).id
+    s.pos_kind, s.pos_id, s.pos_off, s.quat_kind, s.quat_id = _obj_ids(mjm, spec.obs_pos, spec.obs_quat)
+    second = (K.POS_NONE, -1, wp.vec3(0.0), K.QUAT_ZERO, -1)  # no second object: its values stay zero
+    if spec.obs_pos2 is not None:
+        second = _obj_ids(mjm, spec.obs_pos2, spec.obs_quat2)
+    s.pos2_kind, s.pos2_id, s.pos2_off, s.quat2_kind, s.quat2_id = second
+    s.dial_qadr, s.dial_radius = -1, 0.0
+    if spec.obs_dial is not None:
+        s.dial_qadr, s.dial_radius = int(mjm.joint(spec.obs_dial[0]).qposadr[0]), float(spec.obs_dial[1])
     sites = [mjm.site(n).id for n in spec.aux_sites] + [-1] * (5 - len(spec.aux_sites))
     s.site0, s.site1, s.site2, s.site3, s.site4 = sites
     s.joint_qadr = int(mjm.joint(spec.aux_joint).qposadr[0]) if spec.aux_joint else -1
@@ -127,20 +142,23 @@ class _Group:
     stream: Any = None
 
 
-class MT10:
-    """Batched Meta-World MT10 (v3 tasks, v2 rewards) on MuJoCo Warp.
+class MetaWorldEnv:
+    """A batched Meta-World benchmark (v3 tasks, v2 rewards) on MuJoCo Warp: `MT10` or `MT50`.
 
     Args:
-        envs_per_task: worlds per task: an int for all ten, a sequence of ten counts, or a
-            mapping task name -> count ("pick-place"; Meta-World's "pick-place-v3" is accepted
-            too); 0 or a missing name leaves a task out.
+        envs_per_task: worlds per task: an int for every task, a sequence of one count per task,
+            or a mapping task name -> count ("pick-place"; Meta-World's "pick-place-v3" is
+            accepted too); 0 or a missing name leaves a task out.
         reward: "dense" (Meta-World's v2 reward, 0..10) or "sparse" (1.0 on success, else 0).
         horizon: episode length before truncation (Meta-World's max_path_length is 500).
         seed: seeds the per-reset choice of variation on the device; also the benchmark seed
             of the 50 variations per task unless `benchmark_seed` is given.
-        benchmark_seed: the seed `metaworld.MT10(seed)` would draw the 50 variations per task
-            from: an int for every world, or an int (N,) array, one per world (each run of a
-            training job has its own).
+        benchmark_seed: the seed `metaworld.MT10(seed)` (`MT50(seed)`) would draw the 50
+            variations per task from: an int for every world, or an int (N,) array, one per world
+            (each run of a training job has its own).
+        variation_vectors: {task name: float (50, d)}: these tasks' 50 variation vectors instead
+            of those the benchmark seed draws (for example Meta-World's own, as the parity tests
+            use); every world of such a task uses them, whatever its benchmark seed.
         device: "cpu", "cuda" or "cuda:N".
         terminate_on_success: end the episode (terminated=True) on the first success.
         on_bad_action: "raise" (ValueError for non-finite actions; costs one scalar device
@@ -159,8 +177,9 @@ class MT10:
             when grasping).
     """
 
-    task_names: tuple[str, ...] = MT10_TASKS  # "reach", "push", ... (as the CLI's --task)
-    env_ids: tuple[str, ...] = MT10_ENV_IDS  # Meta-World's ids of the same tasks: "reach-v3", ...
+    benchmark: str  # a key of mtlevy.tasks.BENCHMARKS
+    task_names: tuple[str, ...]  # "reach", "push", ... (as the CLI's --task)
+    env_ids: tuple[str, ...]  # Meta-World's ids of the same tasks: "reach-v3", ...
     obs_dim: int = OBS_DIM
     act_dim: int = ACT_DIM
 
@@ -173,6 +192,7 @@ class MT10:
         device: str = "cpu",
         *,
         benchmark_seed=None,
+        variation_vectors: Mapping[str, Any] | None = None,
         terminate_on_success: bool = False,
         on_bad_action: str = "raise",
         copy_outputs: bool = True,
@@ -217,6 +237,7 @@ class MT10:
         task = np.concatenate([np.full(c, k, dtype=np.int32) for k, c in enumerate(counts)])
         self.task = task  # (N,) int index into task_names
         self.benchmark_seed = self._parse_benchmark_seed(seed if benchmark_seed is None else benchmark_seed)
+        self._given_vectors = self._parse_vectors(variation_vectors or {})
         mjw = _mjw()
         N = self.num_envs
         with wp.ScopedDevice(self.device):
@@ -262,30 +283,48 @@ class MT10:
             raise ValueError("benchmark_seed entries must lie in [0, 2**32) (numpy's RandomState seeds)")
         return np.broadcast_to(arr.astype(np.int64), (self.num_envs,)).copy()
 
-    @staticmethod
-    def _parse_counts(envs_per_task) -> list[int]:
+    def _parse_vectors(self, given: Mapping[str, Any]) -> dict[str, np.ndarray]:
+        out = {}
+        for key, vecs in given.items():
+            name = task_name(key, self.task_names)
+            if name is None:
+                raise ValueError(f"variation_vectors: unknown task {key!r}; known: {list(self.task_names)}")
+            arr = np.asarray(vecs, dtype=np.float64)
+            d = len(TASKS[name].reset_low)
+            if arr.shape != (N_VARIATIONS, d) or not np.isfinite(arr).all():
+                raise ValueError(
+                    f"variation_vectors[{key!r}]: {arr.shape}, expected finite ({N_VARIATIONS}, {d})"
+                )
+            out[name] = arr
+        return out
+
+    def _parse_counts(self, envs_per_task) -> list[int]:
+        names = self.task_names
         if isinstance(envs_per_task, Mapping):
-            unknown = sorted(str(k) for k in envs_per_task if mt10_task_name(k) is None)
+            unknown = sorted(str(k) for k in envs_per_task if task_name(k, names) is None)
             if unknown:
-                raise ValueError(f"envs_per_task: unknown task names {unknown}; known: {list(MT10_TASKS)}")
-            by_name = {mt10_task_name(k): v for k, v in envs_per_task.items()}  # "reach-v3" too
-            counts = [by_name.get(n, 0) for n in MT10_TASKS]
+                raise ValueError(f"envs_per_task: unknown task names {unknown}; known: {list(names)}")
+            by_name = {task_name(k, names): v for k, v in envs_per_task.items()}  # "reach-v3" too
+            counts = [by_name.get(n, 0) for n in names]
         elif isinstance(envs_per_task, int | np.integer):
-            counts = [int(envs_per_task)] * len(MT10_TASKS)
+            counts = [int(envs_per_task)] * len(names)
         else:
             counts = list(envs_per_task)
-            if len(counts) != len(MT10_TASKS):
-                raise ValueError(f"envs_per_task needs {len(MT10_TASKS)} counts, got {len(counts)}")
+            if len(counts) != len(names):
+                raise ValueError(f"envs_per_task needs {len(names)} counts, got {len(counts)}")
         for c in counts:
             if not isinstance(c, int | np.integer) or c < 0:
                 raise ValueError(f"env counts must be non-negative ints, got {c!r}")
         return [int(c) for c in counts]
 
     def _make_group(self, mjw, k: int, lo: int, n: int, nconmax, njmax) -> _Group:
-        spec = TASKS[MT10_TASKS[k]]
+        spec = TASKS[self.task_names[k]]
         # one block of 50 variations per benchmark seed among the group's worlds
         seeds, block = np.unique(self.benchmark_seed[lo : lo + n], return_inverse=True)
-        table = stack_reset_tables([mt10_reset_table(spec.name, int(s)) for s in seeds])
+        if spec.name in self._given_vectors:
+            table, block = build_reset_table(spec, self._given_vectors[spec.name]), np.zeros_like(block)
+        else:
+            table = stack_reset_tables([reset_table(self.benchmark, spec.name, int(s)) for s in seeds])
         mjm = load_model(spec)  # welds set as Meta-World sets them, before upload
         mjd = mujoco.MjData(mjm)
         mjd.qpos[:] = table.qpos[0]
@@ -384,9 +423,9 @@ class MT10:
         wp.launch(
             K.observe,
             dim=g.n,
-            inputs=[g.obs_spec, g.mjm.nq, g.mjm.nv, d.qpos, d.qvel, d.xpos, d.xquat, d.geom_xpos, d.geom_xmat,
-                    d.site_xpos, d.site_xmat, self._v(self._cst, g), self._v(self._prev, g), g.aux,
-                    self._v(self._obs, g), self._v(self._out["sim_blowup"], g)],
+            inputs=[g.obs_spec, g.mjm.nq, g.mjm.nv, d.qpos, d.qvel, d.xpos, d.xquat, d.xmat, d.geom_xpos,
+                    d.geom_xmat, d.site_xpos, d.site_xmat, self._v(self._cst, g), self._v(self._prev, g),
+                    g.aux, self._v(self._obs, g), self._v(self._out["sim_blowup"], g)],
         )  # fmt: skip
         wp.launch(
             g.reward_kernel,
@@ -612,6 +651,7 @@ class MT10:
     def _settings(self) -> dict[str, Any]:
         """Settings a loaded state must agree with (the benchmark seed: one per world)."""
         return {
+            "benchmark_tasks": len(self.task_names),  # MT10 or MT50: the same task, other variations
             "benchmark_seed": self.benchmark_seed,
             "horizon": self.horizon,
             "sparse": int(self.reward_mode == "sparse"),
@@ -651,34 +691,36 @@ class MT10:
         ValueError (naming the key) unless `d` comes from an env with the same tasks, env counts
         and settings."""
         d = {k: np.asarray(v) for k, v in d.items()}
+        d.setdefault("benchmark_tasks", np.asarray(len(MT10_TASKS)))  # states saved before MT50 existed
+        name = type(self).__name__
         for k in ("task", "needs_reset", *self._settings()):
             if k not in d:
-                raise ValueError(f"MT10 state lacks {k!r}")
+                raise ValueError(f"{name} state lacks {k!r}")
         if d["task"].shape != self.task.shape or not np.array_equal(d["task"], self.task):
-            per_task = np.bincount(self.task, minlength=len(MT10_TASKS)).tolist()
+            per_task = np.bincount(self.task, minlength=len(self.task_names)).tolist()
             raise ValueError(
-                f"MT10 state 'task': its {d['task'].size} envs do not run this env's tasks "
+                f"{name} state 'task': its {d['task'].size} envs do not run this env's tasks "
                 f"({self.num_envs} envs, per task {per_task})"
             )
         for k, v in self._settings().items():
             if d[k].shape != np.shape(v) or not np.array_equal(d[k], v):
                 got, have = (d[k].tolist(), v) if np.ndim(v) == 0 else ("not", "per world")
-                raise ValueError(f"MT10 state {k!r} is {got}, this env has {have}")
+                raise ValueError(f"{name} state {k!r} is {got}, this env has {have}")
         extra = sorted(set(d) - set(self._state_arrays()) - set(self._settings()) - {"task", "needs_reset"})
         if extra:
-            raise ValueError(f"MT10 state: unexpected key {extra[0]!r}")
+            raise ValueError(f"{name} state: unexpected key {extra[0]!r}")
         ref = self.state_dict()
         state = {}
         for k, r in ref.items():
             if k in ("task", "needs_reset", *self._settings()):
                 continue
             if k not in d:
-                raise ValueError(f"MT10 state lacks {k!r}")
+                raise ValueError(f"{name} state lacks {k!r}")
             v = d[k]
             if v.shape != r.shape:
-                raise ValueError(f"MT10 state {k!r} has shape {v.shape}, expected {r.shape}")
+                raise ValueError(f"{name} state {k!r} has shape {v.shape}, expected {r.shape}")
             if v.dtype != r.dtype and not np.can_cast(v.dtype, r.dtype, "same_kind"):
-                raise ValueError(f"MT10 state {k!r} has dtype {v.dtype}, expected {r.dtype}")
+                raise ValueError(f"{name} state {k!r} has dtype {v.dtype}, expected {r.dtype}")
             state[k] = np.ascontiguousarray(v, dtype=r.dtype)
         state["needs_reset"] = bool(d["needs_reset"])
         self._put_state(state)
@@ -737,3 +779,19 @@ class MT10:
                 out["moved_body"] = np.int64(g.moved_body)
                 out["body_pos"] = g.m.body_pos.numpy()[w, g.moved_body].copy()
         return out
+
+
+class MT10(MetaWorldEnv):
+    """Meta-World's MT10: ten v3 tasks (`mtlevy.tasks.MT10_TASKS`), batched on MuJoCo Warp."""
+
+    benchmark, task_names, env_ids = "mt10", MT10_TASKS, MT10_ENV_IDS
+
+
+class MT50(MetaWorldEnv):
+    """Meta-World's MT50: all fifty v3 tasks (`mtlevy.tasks.MT50_TASKS`), batched on MuJoCo Warp."""
+
+    benchmark, task_names, env_ids = "mt50", MT50_TASKS, MT50_ENV_IDS
+
+
+ENVS: dict[str, type[MetaWorldEnv]] = {"mt10": MT10, "mt50": MT50}
+assert tuple(ENVS) == tuple(BENCHMARKS)

@@ -1,0 +1,149 @@
+"""MT50 against Meta-World 3.1.1 (its pinned mujoco 3.3.0), task by task.
+
+The fixtures are one file per task, tests/fixtures/metaworld/mt50/<task>.npz, written by
+`tools/metaworld_reference.py --benchmark mt50` (see its docstring). Per task:
+
+* its variations: replaying the task's draws from numpy's generator state as Meta-World left it
+  before the task gives `metaworld.MT50(seed)`'s 50 vectors bit for bit (seeds 0 and 1), so each
+  task's redraw rule is checked on its own; once every task is ported, `benchmark_variations` gives
+  all fifty tasks' vectors from the seed alone;
+* its golden trajectories (a random-action and an expert-action one, from Meta-World's variations),
+  within MT10's tolerances (conftest.py);
+* Meta-World's scripted expert, paired episode by episode with Meta-World's on the same variations.
+  CI runs `EXPERT_VARIATIONS_CI` variations per task, picked by a seed it prints (set
+  MTLEVY_MT50_EXPERT_SEED to rerun a pick); MTLEVY_MT50_EXPERT_ALL=1 runs all 50, with MT10's
+  thresholds (the README gives that run's command and result).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mtlevy.envs.tasks import TASKS
+from mtlevy.tasks import MT10_TASKS, MT50_TASKS
+
+MT50_FIXTURES = Path(__file__).parent.parent / "fixtures" / "metaworld" / "mt50"
+EXPERT_ALL = os.environ.get("MTLEVY_MT50_EXPERT_ALL") == "1"
+# The tasks with a port and a fixture; the golden and expert tests run those beyond MT10 (MT10's own
+# have MT10's tests), or all fifty with MTLEVY_MT50_EXPERT_ALL=1.
+PORTED = tuple(n for n in MT50_TASKS if n in TASKS and (MT50_FIXTURES / f"{n}.npz").exists())
+REPLAYED = PORTED if EXPERT_ALL else tuple(n for n in PORTED if n not in MT10_TASKS)
+EXPERT_VARIATIONS_CI = 5
+# paired outcomes (test_expert.py explains b and c): MT10's thresholds on 50 variations; on CI's 5 a
+# task may end at most one episode differently
+MAX_NET, MAX_DISCORDANT = (3, 5) if EXPERT_ALL else (1, 1)
+
+
+def _fixture(name: str) -> dict[str, np.ndarray]:
+    with np.load(MT50_FIXTURES / f"{name}.npz", allow_pickle=False) as z:
+        return {k: z[k] for k in z.files}
+
+
+@pytest.fixture(scope="module")
+def mt50_ref():
+    return {name: _fixture(name) for name in PORTED}
+
+
+def _generator(ref: dict, seed: int) -> np.random.RandomState:
+    rs = np.random.RandomState()
+    p = f"rng_seed{seed}_"
+    rs.set_state(("MT19937", ref[p + "keys"], int(ref[p + "pos"]), int(ref[p + "has_gauss"]),
+                  float(ref[p + "cached_gaussian"])))  # fmt: skip
+    return rs
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+@pytest.mark.parametrize("name", PORTED)
+def test_task_draws_metaworlds_variations(name, seed, mt50_ref):
+    from mtlevy.envs.variations import draw_task_variations
+
+    ref = mt50_ref[name]
+    got = draw_task_variations(_generator(ref, seed), TASKS[name])
+    np.testing.assert_array_equal(got, ref[f"rand_vecs_seed{seed}"])
+
+
+@pytest.mark.skipif(len(TASKS) < len(MT50_TASKS), reason="needs every MT50 task ported")
+@pytest.mark.parametrize("seed", [0, 1])
+def test_benchmark_seed_draws_every_tasks_variations(seed):
+    from mtlevy.envs import benchmark_variations
+
+    got = benchmark_variations("mt50", seed)
+    for name in MT50_TASKS:
+        np.testing.assert_array_equal(got[name], _fixture(name)[f"rand_vecs_seed{seed}"], err_msg=name)
+
+
+@pytest.fixture(scope="module")
+def port_golden_mt50(mt50_ref):
+    """Every ported task's two golden trajectories replayed in one MT50 env (2 worlds per task, from
+    Meta-World's own variation vectors)."""
+    from mtlevy.envs import MT50
+
+    kinds = ("random", "expert")
+    env = MT50(envs_per_task={n: 2 for n in REPLAYED}, device="cpu", seed=0,
+               variation_vectors={n: mt50_ref[n]["rand_vecs_seed0"] for n in REPLAYED})  # fmt: skip
+    rows = [(n, k) for n in REPLAYED for k in kinds]  # the env's worlds, task by task in MT50 order
+    variation = np.array([int(mt50_ref[n][f"{k}__variation"]) for n, k in rows])
+    acts = np.stack([mt50_ref[n][f"{k}__actions"] for n, k in rows], axis=1).astype(np.float32)
+    obs, rew, succ = [np.asarray(env.reset(variation=variation))], [], []
+    for a in acts:
+        o, r, _, _, info = env.step(a)
+        obs.append(np.asarray(o))
+        rew.append(np.asarray(r))
+        succ.append(np.asarray(info["success"]))
+    obs, rew, succ = np.stack(obs), np.stack(rew), np.stack(succ)
+    return {
+        f"{n}__{k}": {"obs": obs[:, i], "reward": rew[:, i], "success": succ[:, i]}
+        for i, (n, k) in enumerate(rows)
+    }
+
+
+@pytest.mark.parametrize("name", REPLAYED)
+def test_golden_trajectory_mt50(name, golden_kind, mt50_ref, port_golden_mt50, golden_close):
+    ref = mt50_ref[name]
+    key = f"{name}__{golden_kind}"
+    golden_close(
+        key,
+        golden_kind,
+        port_golden_mt50[key],
+        *(ref[f"{golden_kind}__{f}"] for f in ("obs", "reward", "success")),
+    )
+
+
+@pytest.fixture(scope="module")
+def expert_pick():
+    """Which variations the expert test runs: all 50, or CI's few, drawn from a printed seed."""
+    if EXPERT_ALL:
+        return np.arange(50)
+    seed = int(os.environ.get("MTLEVY_MT50_EXPERT_SEED", np.random.SeedSequence().entropy % 10**6))
+    pick = np.sort(np.random.default_rng(seed).choice(50, EXPERT_VARIATIONS_CI, replace=False))
+    print(f"\nMT50 expert test: variations {pick.tolist()} (MTLEVY_MT50_EXPERT_SEED={seed})")
+    return pick
+
+
+@pytest.fixture(scope="module")
+def port_expert_mt50(mt50_ref, expert_pick):
+    from mtlevy.envs.expert import expert_success_rates
+
+    horizon = {int(mt50_ref[n]["expert_horizon"]) for n in REPLAYED}
+    assert len(horizon) == 1
+    vectors = {n: mt50_ref[n]["rand_vecs_seed0"] for n in REPLAYED}
+    return expert_success_rates(list(REPLAYED), horizon=horizon.pop(), seed=0, variations=expert_pick,
+                                benchmark="mt50", variation_vectors=vectors)  # fmt: skip
+
+
+@pytest.mark.parametrize("name", REPLAYED)
+def test_expert_success_matches_metaworld_mt50(name, mt50_ref, expert_pick, port_expert_mt50):
+    ref = mt50_ref[name]["expert_success"][expert_pick]
+    got = np.asarray(port_expert_mt50[name])
+    b, c = int((got & ~ref).sum()), int((ref & ~got).sum())
+    report = (
+        f"{name}: port {got.mean():.2f} vs Meta-World {ref.mean():.2f} on variations {expert_pick.tolist()}; "
+        f"only the port succeeds on {expert_pick[got & ~ref].tolist()}, "
+        f"only Meta-World on {expert_pick[ref & ~got].tolist()}"
+    )
+    assert abs(b - c) <= MAX_NET, report
+    assert b + c <= MAX_DISCORDANT, report
