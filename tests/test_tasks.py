@@ -334,3 +334,37 @@ def test_reembedding_reproduces_shipped_matrix(tmp_path, monkeypatch):
     np.testing.assert_allclose(np.linalg.norm(again, axis=1), 1.0, atol=1e-5)
     # A second run in the same process gives the same numbers.
     np.testing.assert_allclose(tasks.embed_descriptions(load_descriptions()), again, atol=1e-6)
+
+
+# ---------------------------------------------------------------------------------------------- MT50
+
+
+def test_mt50_names_are_metaworlds_in_its_order():
+    """MT50_TASKS against Meta-World's own list (metaworld/env_dict.py's ALL_V3_ENVIRONMENTS, read as text:
+    importing it would need Meta-World's mujoco 3.3)."""
+    import ast
+
+    from mtlevy.envs.assets import metaworld_dir
+
+    tree = ast.parse((Path(metaworld_dir()) / "env_dict.py").read_text())
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Assign) and getattr(node.targets[0], "id", None) == "ALL_V3_ENVIRONMENTS":
+            names = [e.value for e in node.value.args[0].elts]
+    assert tasks.MT50_ENV_IDS == tuple(names) and len(names) == 50
+    assert set(MT10_TASKS) < set(tasks.MT50_TASKS)
+    assert (
+        tasks.task_name("hammer-v3", tasks.MT50_TASKS) == "hammer" and tasks.mt10_task_name("hammer") is None
+    )
+
+
+def test_care_embeddings_give_the_papers_mt10_ranking():
+    """The shipped CARE matrix: ranking its MT10 rows by L2 distance reproduces the paper's whole table."""
+    emb = load_embeddings("care", MT10_TASKS)
+    assert emb.shape == (10, 768)
+    d = ((emb[:, None] - emb[None]) ** 2).sum(-1)
+    np.testing.assert_array_equal(np.argsort(d, axis=1, kind="stable"), np.array(tasks.PAPER_NEIGHBORS))
+    full = load_embeddings("care", tasks.MT50_TASKS)
+    assert full.shape == (50, 768) and np.isfinite(full).all()
+    assert len(np.unique(full, axis=0)) == 50  # one vector per task
+    with pytest.raises(ValueError, match="the shipped minilm embeddings cover only"):
+        load_embeddings("minilm", ["hammer"])

@@ -65,11 +65,13 @@ __all__ = [
     "EMBEDDINGS_PATH",
     "EMBEDDING_DIM",
     "BENCHMARKS",
+    "CARE_EMBEDDINGS_PATH",
     "MT10_ENV_IDS",
     "MT10_TASKS",
     "MT50_ENV_IDS",
     "MT50_TASKS",
     "PAPER_NEIGHBORS",
+    "SHIPPED_EMBEDDINGS",
     "canonical_task_name",
     "embed_descriptions",
     "load_descriptions",
@@ -138,6 +140,17 @@ PAPER_NEIGHBORS: tuple[tuple[int, ...], ...] = (
 DATA_DIR: Path = Path(__file__).resolve().parent / "data"
 DESCRIPTIONS_PATH: Path = DATA_DIR / "mt10_tasks.json"
 EMBEDDINGS_PATH: Path = DATA_DIR / "mt10_embeddings.npy"
+#: CARE's RoBERTa embeddings of its Meta-World task descriptions (Sodhani, Zhang, Pineau, ICML 2021):
+#: facebookresearch/mtrl, metadata/task_embedding/roberta_small/metaworld-mt50.json (MIT licence,
+#: commit e6c0e4a, 2021-02-11), its 768-d vector per task as float32, rows in :data:`MT50_TASKS` order
+#: (CARE names them "<task>-v1"; the same tasks as v3). Its MT10 file holds the same vectors for the MT10
+#: tasks, and ranking those by L2 distance gives :data:`PAPER_NEIGHBORS` exactly.
+CARE_EMBEDDINGS_PATH: Path = DATA_DIR / "care_mt50_roberta.npy"
+#: The embeddings shipped with the package: name -> (file, the tasks of its rows, in order).
+SHIPPED_EMBEDDINGS: dict[str, tuple[Path, tuple[str, ...]]] = {
+    "minilm": (EMBEDDINGS_PATH, MT10_TASKS),
+    "care": (CARE_EMBEDDINGS_PATH, MT50_TASKS),
+}
 
 #: Width of an all-MiniLM-L6-v2 sentence embedding.
 EMBEDDING_DIM = 384
@@ -354,8 +367,10 @@ def load_embeddings(
 
     ``source``:
 
-    * ``None``: the shipped MT10 matrix (all-MiniLM-L6-v2, ``d = 384``, unit-norm rows); any
-      ordering or subset of :data:`MT10_TASKS` may be asked for.
+    * ``None`` or ``"minilm"``: the shipped MT10 matrix (all-MiniLM-L6-v2, ``d = 384``, unit-norm
+      rows); any ordering or subset of :data:`MT10_TASKS` may be asked for.
+    * ``"care"``: CARE's RoBERTa embeddings of all fifty MT50 tasks (:data:`CARE_EMBEDDINGS_PATH`,
+      ``d = 768``); any ordering or subset of :data:`MT50_TASKS`.
     * a path ending in ``.npy``: a 2-D numeric array whose rows are already in ``task_names``
       order (read with ``allow_pickle=False``).
     * a path ending in ``.json``: an object mapping task name to a flat list of numbers, the format
@@ -367,15 +382,16 @@ def load_embeddings(
     ``task_names``, an empty dimension, or a NaN/inf entry.
     """
     names = _check_task_names(task_names)
-    if source is None:
-        path = EMBEDDINGS_PATH
+    source = "minilm" if source is None else source
+    if isinstance(source, str) and source in SHIPPED_EMBEDDINGS:
+        path, rows = SHIPPED_EMBEDDINGS[source]
         arr = np.asarray(_load_npy(path), dtype=np.float64)
-        if arr.shape[0] != len(MT10_TASKS):
-            raise ValueError(f"{path}: shipped matrix has {arr.shape[0]} rows, expected {len(MT10_TASKS)}")
-        unknown = [n for n in names if n not in MT10_TASKS]
+        if arr.shape[0] != len(rows):
+            raise ValueError(f"{path}: shipped matrix has {arr.shape[0]} rows, expected {len(rows)}")
+        unknown = [n for n in names if n not in rows]
         if unknown:
-            raise ValueError(f"the shipped embeddings cover only MT10 {list(MT10_TASKS)}; unknown: {unknown}")
-        arr = arr[[MT10_TASKS.index(n) for n in names]]
+            raise ValueError(f"the shipped {source} embeddings cover only {list(rows)}; unknown: {unknown}")
+        arr = arr[[rows.index(n) for n in names]]
     else:
         path = Path(source)
         suffix = path.suffix.lower()

@@ -90,7 +90,7 @@ def test_reset_seed_and_step_determinism(envs):
     assert env_checker.data_equivalence(a, b, exact=True)
     assert not np.array_equal(a[0][0], run(8)[0][0])
     # reset(seed=s) draws as an env built with seed=s (the variations stay the benchmark seed's)
-    fresh = MT10(SMALL, horizon=HORIZON, device="cpu", seed=7, benchmark_seed=envs.mt10.benchmark_seed)
+    fresh = MT10(SMALL, horizon=HORIZON, device="cpu", seed=7, benchmark_seed=envs.sim.benchmark_seed)
     np.testing.assert_array_equal(a[0][0], np.asarray(fresh.reset()))
     s1, s2 = envs.step(act[0]), envs.step(act[0])
     assert not np.shares_memory(s1[0], s2[0])  # outputs are never reused buffers
@@ -148,7 +148,7 @@ def test_make_vec():
         gym.make_vec("mtlevy/MT10-v0", num_envs=10, array="torch")
     envs = gym.make_vec("mtlevy/MT10-v0", num_envs=2, envs_per_task={"push": 2}, max_episode_steps=9)
     assert isinstance(envs, MT10Vector) and envs.spec.id == "mtlevy/MT10-v0"
-    assert envs.num_envs == 2 and envs.mt10.horizon == 9 and envs.task_names == MT10_TASKS
+    assert envs.num_envs == 2 and envs.sim.horizon == 9 and envs.task_names == MT10_TASKS
     envs.close()
 
 

@@ -254,7 +254,14 @@ def test_neighbour_order_of_mt10_training(tmp_path):
     paper = np.array(PAPER_NEIGHBORS)[:, :5]
     npy = tmp_path / "emb.npy"
     np.save(npy, np.eye(10)[::-1], allow_pickle=False)
-    for neighbors, want in ((None, paper), ("paper", paper), ("minilm", None), (str(npy), None)):
+    # care: CARE's RoBERTa embeddings, ranked by the core, give the paper's own sets
+    for neighbors, want in (
+        (None, paper),
+        ("paper", paper),
+        ("care", paper),
+        ("minilm", None),
+        (str(npy), None),
+    ):
         cfg = TrainConfig(neighbors=neighbors)
         cfg.validate()
         method = exploration.make("mt-levy", np.arange(10), 1, [0], **task_neighbors(cfg))
@@ -265,10 +272,31 @@ def test_neighbour_order_of_mt10_training(tmp_path):
             want = np.array([sorted(range(10), key=lambda j, i=i: (d[i, j], j))[:5] for i in range(10)])
         np.testing.assert_array_equal(got, want, err_msg=str(neighbors))
     for bad in ("roberta", str(tmp_path / "no.npy")):
-        with pytest.raises(ValueError, match="neighbors: expected paper, minilm or an existing"):
+        with pytest.raises(ValueError, match="neighbors: expected paper, care, minilm or an existing"):
             TrainConfig(neighbors=bad).validate()
-    with pytest.raises(ValueError, match="neighbors: only for env=mt10"):
+    with pytest.raises(ValueError, match="neighbors: not for env=toy"):
         TrainConfig(env="toy", neighbors="paper").validate()
+    for mt10_only in ("paper", "minilm"):
+        with pytest.raises(ValueError, match=f"neighbors: {mt10_only} covers MT10 only"):
+            TrainConfig(env="mt50", neighbors=mt10_only).validate()
+
+
+def test_neighbour_order_of_mt50_training():
+    """MT50's default: the core ranks CARE's embeddings of all fifty tasks; its five-nearest sets are the
+    L2 order of those vectors (each task first), computed here in numpy."""
+    from mtlevy.agents import exploration
+    from mtlevy.tasks import MT50_TASKS, load_embeddings
+    from mtlevy.train import task_neighbors
+
+    cfg = TrainConfig(env="mt50")
+    cfg.validate()
+    assert cfg.n_tasks == 50
+    method = exploration.make("mt-levy", np.arange(50), 1, [0], **task_neighbors(cfg))
+    emb = load_embeddings("care", MT50_TASKS)
+    d = ((emb[:, None] - emb[None]) ** 2).sum(-1)
+    want = np.argsort(d, axis=1, kind="stable")[:, :5]
+    assert (want[:, 0] == np.arange(50)).all()
+    np.testing.assert_array_equal(method.explorers[0].neighbors, want)
 
 
 def test_success_rate_threshold_crossing_by_hand():

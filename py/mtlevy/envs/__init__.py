@@ -15,13 +15,16 @@ from typing import Any
 
 from mtlevy.tasks import MT10_ENV_IDS, MT10_TASKS, MT50_ENV_IDS, MT50_TASKS
 
-from .types import ACT_DIM, GYM_ID, OBS_DIM, StepInfo, TaskSpec
+from .types import ACT_DIM, GYM_ID, GYM_IDS, OBS_DIM, StepInfo, TaskSpec
 
 # The simulation (Warp, MuJoCo) and Gymnasium load on first use, so the toy env and the learner run
 # on a host without them.
-_LAZY = {"MT10": ".benchmark", "MT50": ".benchmark", "ENVS": ".benchmark", "MetaWorldEnv": ".benchmark",
-         "MT10Vector": ".gym", "TASKS": ".tasks", "mt10_variations": ".variations",
-         "benchmark_variations": ".variations"}  # fmt: skip
+_LAZY = {
+    **dict.fromkeys(("MT10", "MT50", "ENVS", "MetaWorldEnv"), ".benchmark"),
+    **dict.fromkeys(("MT10Vector", "MT50Vector", "MetaWorldVector"), ".gym"),
+    **dict.fromkeys(("mt10_variations", "benchmark_variations"), ".variations"),
+    "TASKS": ".tasks",
+}
 
 
 def __getattr__(name: str) -> Any:
@@ -31,9 +34,9 @@ def __getattr__(name: str) -> Any:
 
 
 __all__ = [
-    "ACT_DIM", "ENVS", "GYM_ID", "MT10", "MT10_ENV_IDS", "MT10_TASKS", "MT10Vector", "MT50", "MT50_ENV_IDS",
-    "MT50_TASKS", "MetaWorldEnv", "OBS_DIM", "TASKS", "StepInfo", "TaskSpec", "benchmark_variations",
-    "mt10_variations",
+    "ACT_DIM", "ENVS", "GYM_ID", "GYM_IDS", "MT10", "MT10_ENV_IDS", "MT10_TASKS", "MT10Vector", "MT50",
+    "MT50_ENV_IDS", "MT50_TASKS", "MT50Vector", "MetaWorldEnv", "MetaWorldVector", "OBS_DIM", "TASKS",
+    "StepInfo", "TaskSpec", "benchmark_variations", "mt10_variations",
 ]  # fmt: skip
 
 try:  # gymnasium.make_vec("mtlevy/MT10-v0", ...); the entry point is a string, so nothing loads now
@@ -41,5 +44,6 @@ try:  # gymnasium.make_vec("mtlevy/MT10-v0", ...); the entry point is a string, 
 except ImportError:  # no Gymnasium, no registry to join
     pass
 else:
-    if GYM_ID not in gymnasium.registry:
-        gymnasium.register(GYM_ID, vector_entry_point="mtlevy.envs.gym:make_vector")
+    for _entry, _id in (("make_vector", GYM_IDS["mt10"]), ("make_mt50_vector", GYM_IDS["mt50"])):
+        if _id not in gymnasium.registry:
+            gymnasium.register(_id, vector_entry_point=f"mtlevy.envs.gym:{_entry}")

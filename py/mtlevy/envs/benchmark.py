@@ -299,7 +299,12 @@ class MetaWorldEnv:
         return out
 
     def _parse_counts(self, envs_per_task) -> list[int]:
-        names = self.task_names
+        return self._count_worlds(envs_per_task)
+
+    @classmethod
+    def _count_worlds(cls, envs_per_task) -> list[int]:
+        """Worlds per task, in the benchmark's order, from the `envs_per_task` argument."""
+        names = cls.task_names
         if isinstance(envs_per_task, Mapping):
             unknown = sorted(str(k) for k in envs_per_task if task_name(k, names) is None)
             if unknown:

@@ -1,14 +1,15 @@
-"""MT10 as a Gymnasium vector env: :class:`MT10Vector`, registered as ``"mtlevy/MT10-v0"``.
+"""MT10 and MT50 as Gymnasium vector envs: :class:`MT10Vector` and :class:`MT50Vector`, registered as
+``"mtlevy/MT10-v0"`` and ``"mtlevy/MT50-v0"``.
 
     import gymnasium as gym
-    import mtlevy.envs                                   # registers mtlevy/MT10-v0
+    import mtlevy.envs                                   # registers mtlevy/MT10-v0 and mtlevy/MT50-v0
 
     envs = gym.make_vec("mtlevy/MT10-v0", num_envs=20, device="cpu")   # 2 worlds per task
     obs, info = envs.reset(seed=0)                       # (20, 39); info["task"]: int (20,)
     obs, reward, terminated, truncated, info = envs.step(envs.action_space.sample())
 
 The spaces are Meta-World's (``SawyerXYZEnv.sawyer_observation_space`` with full observability, as
-Meta-World's MT10 sets it, and ``action_space``): actions ``Box(-1, 1, (4,), float32)``; observations
+Meta-World's MT10 and MT50 set it, and ``action_space``): actions ``Box(-1, 1, (4,), float32)``; observations
 39 floats bounded where Meta-World clips them, the hand position (twice: now and in the previous frame)
 by ``_HAND_SPACE``, the gripper opening by [-1, 1], the goal by the task's ``goal_space``, the object
 entries unbounded. ``observation_space`` holds each world's own task bounds (rows of a (N, 39) box);
@@ -35,9 +36,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 
-from mtlevy.tasks import MT10_TASKS
-
-from .benchmark import MT10
+from .benchmark import ENVS
 from .tasks import TASKS
 from .types import ACT_DIM, FRAME_DIM, FRAME_SKIP, HAND_SPACE_HIGH, HAND_SPACE_LOW, OBS_DIM
 
@@ -54,22 +53,23 @@ def observation_bounds(task_name: str) -> tuple[np.ndarray, np.ndarray]:
     return low, high
 
 
-class MT10Vector(VectorEnv):
-    """:class:`mtlevy.envs.MT10` behind Gymnasium's ``VectorEnv`` API (see the module docstring).
+class MetaWorldVector(VectorEnv):
+    """A :class:`mtlevy.envs.MetaWorldEnv` behind Gymnasium's ``VectorEnv`` API (see the module docstring).
 
     Args:
-        envs_per_task: worlds per task, as for :class:`MT10` (an int, ten counts, or a mapping).
+        envs_per_task: worlds per task, as for :class:`MT10` (an int, one count per task, or a mapping).
         array: "jax" (JAX arrays on the env's device) or "numpy".
         render_mode: None or "rgb_array": ``render()`` returns one (height, width, 3) uint8 frame per
             world, drawn by MuJoCo's renderer in this process (set ``MUJOCO_GL=egl`` on a GPU host or
             ``MUJOCO_GL=osmesa`` on a CPU one before mujoco is first imported).
         width, height: frame size for ``render``.
         camera: "scene" (a view of robot and table) or a named camera of the scenes.
-        **kwargs: the other arguments of :class:`MT10` (reward, horizon, seed, device,
+        **kwargs: the other arguments of :class:`MT10` / :class:`MT50` (reward, horizon, seed, device,
             terminate_on_success, benchmark_seed, on_bad_action, ...).
     """
 
     metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": ["rgb_array"], "jax": True}
+    benchmark: str  # a key of mtlevy.envs.ENVS
 
     def __init__(
         self,
@@ -88,14 +88,14 @@ class MT10Vector(VectorEnv):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         for k in ("output", "copy_outputs"):
             if k in kwargs:
-                raise TypeError(f"{k}: MT10Vector sets it (use array='jax' or 'numpy')")
-        self.mt10 = MT10(envs_per_task, **kwargs, output="jax", copy_outputs=True)
+                raise TypeError(f"{k}: {type(self).__name__} sets it (use array='jax' or 'numpy')")
+        self.sim = ENVS[self.benchmark](envs_per_task, **kwargs, output="jax", copy_outputs=True)
         self.array, self.render_mode = array, render_mode
         self.width, self.height, self.camera = int(width), int(height), camera
-        self.num_envs = self.mt10.num_envs
-        self.task_names, self.env_ids = self.mt10.task_names, self.mt10.env_ids
-        self.task = self.mt10.task.copy()  # (N,) index into task_names
-        dt = self.mt10.mj_model(0).opt.timestep * FRAME_SKIP
+        self.num_envs = self.sim.num_envs
+        self.task_names, self.env_ids = self.sim.task_names, self.sim.env_ids
+        self.task = self.sim.task.copy()  # (N,) index into task_names
+        dt = self.sim.mj_model(0).opt.timestep * FRAME_SKIP
         self.metadata = dict(self.metadata, jax=array == "jax", render_fps=round(1 / dt))
         self.single_action_space = spaces.Box(-1.0, 1.0, (ACT_DIM,), np.float32)
         self.action_space = gym.vector.utils.batch_space(self.single_action_space, self.num_envs)
@@ -129,12 +129,12 @@ class MT10Vector(VectorEnv):
         variation = options.pop("variation", None)
         if options:
             raise ValueError(f"options: unknown keys {sorted(options)}; known: ['variation']")
-        obs = self.mt10.reset(variation=variation, seed=seed)
+        obs = self.sim.reset(variation=variation, seed=seed)
         return self._out(obs), self._out({"task": self.task})
 
     def step(self, actions):
         """One step of every world; ``(obs, reward, terminated, truncated, info)``, autoreset SAME_STEP."""
-        obs, reward, terminated, truncated, info = self.mt10.step(actions)
+        obs, reward, terminated, truncated, info = self.sim.step(actions)
         done = terminated | truncated  # on the env's device: no host sync
         info = dict(info, task=self.task, _final_obs=done, _final_info=done)
         final = {k: info[k] for k in _FINAL_INFO}
@@ -151,7 +151,7 @@ class MT10Vector(VectorEnv):
         frames = []
         for i in range(self.num_envs):
             model, data, renderer, goal, camera = self._renderer(i)
-            pose(model, data, self.mt10.world_state(i), goal)
+            pose(model, data, self.sim.world_state(i), goal)
             renderer.update_scene(data, camera=camera)
             frames.append(renderer.render().copy())
         return tuple(frames)
@@ -163,7 +163,7 @@ class MT10Vector(VectorEnv):
 
             from .scene_view import camera_for, goal_site
 
-            model = deepcopy(self.mt10.mj_model(i))  # its own copy: posing moves bodies and the goal
+            model = deepcopy(self.sim.mj_model(i))  # its own copy: posing moves bodies and the goal
             model.vis.global_.offwidth = max(model.vis.global_.offwidth, self.width)
             model.vis.global_.offheight = max(model.vis.global_.offheight, self.height)
             camera = camera_for(model, self.camera)
@@ -184,25 +184,56 @@ class MT10Vector(VectorEnv):
         self._renderers.clear()
 
 
-def make_vector(num_envs: int = 1, envs_per_task=None, max_episode_steps: int | None = None, **kwargs):
-    """The vector entry point of ``gymnasium.make_vec("mtlevy/MT10-v0", num_envs=..., **kwargs)``.
+class MT10Vector(MetaWorldVector):
+    """:class:`mtlevy.envs.MT10` as a Gymnasium vector env, ``"mtlevy/MT10-v0"``."""
 
-    ``num_envs`` worlds split evenly over the ten tasks (a multiple of 10), unless ``envs_per_task`` is
-    given (then ``num_envs`` is left at 1 or equals its total); ``max_episode_steps`` is the horizon.
+    benchmark = "mt10"
+
+
+class MT50Vector(MetaWorldVector):
+    """:class:`mtlevy.envs.MT50` as a Gymnasium vector env, ``"mtlevy/MT50-v0"``."""
+
+    benchmark = "mt50"
+
+
+VECTORS: dict[str, type[MetaWorldVector]] = {"mt10": MT10Vector, "mt50": MT50Vector}
+
+
+def make_vector(
+    num_envs: int = 1,
+    envs_per_task=None,
+    max_episode_steps: int | None = None,
+    benchmark: str = "mt10",
+    **kwargs,
+):
+    """The vector entry point of ``gymnasium.make_vec("mtlevy/MT10-v0", num_envs=..., **kwargs)`` (and of
+    MT50's id, with ``benchmark="mt50"``).
+
+    ``num_envs`` worlds split evenly over the benchmark's tasks (a multiple of their count), unless
+    ``envs_per_task`` is given (then ``num_envs`` is left at 1 or equals its total);
+    ``max_episode_steps`` is the horizon.
     """
+    cls = VECTORS[benchmark]
     if max_episode_steps is not None:
         if kwargs.get("horizon", max_episode_steps) != max_episode_steps:
             raise ValueError(
                 f"max_episode_steps={max_episode_steps} and horizon={kwargs['horizon']} disagree"
             )
         kwargs["horizon"] = max_episode_steps
+    names = ENVS[benchmark].task_names
     if envs_per_task is None:
-        t = len(MT10_TASKS)
+        t = len(names)
         if num_envs < t or num_envs % t:
-            raise ValueError(f"num_envs: {num_envs} worlds do not split over the {t} MT10 tasks; pass a "
-                             f"multiple of {t}, or envs_per_task (e.g. {{'reach': 2}})")  # fmt: skip
+            raise ValueError(f"num_envs: {num_envs} worlds do not split over the {t} tasks of "
+                             f"{benchmark.upper()}; pass a multiple of {t}, or envs_per_task (e.g. "
+                             "{'reach': 2})")  # fmt: skip
         envs_per_task = num_envs // t
-    total = sum(MT10._parse_counts(envs_per_task))
+    total = sum(ENVS[benchmark]._count_worlds(envs_per_task))
     if num_envs not in (1, total):
         raise ValueError(f"num_envs: {num_envs}, but envs_per_task={envs_per_task!r} gives {total} worlds")
-    return MT10Vector(envs_per_task, **kwargs)
+    return cls(envs_per_task, **kwargs)
+
+
+def make_mt50_vector(num_envs: int = 1, envs_per_task=None, max_episode_steps: int | None = None, **kwargs):
+    """The vector entry point of ``gymnasium.make_vec("mtlevy/MT50-v0", ...)``: MT50's :func:`make_vector`."""
+    return make_vector(num_envs, envs_per_task, max_episode_steps, benchmark="mt50", **kwargs)

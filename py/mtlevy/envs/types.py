@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 from typing import Any, Literal, TypedDict
 
 GYM_ID = "mtlevy/MT10-v0"  # MT10Vector's Gymnasium id: gymnasium.make_vec(GYM_ID, ...)
+GYM_IDS = {"mt10": GYM_ID, "mt50": "mtlevy/MT50-v0"}  # each benchmark's Gymnasium id
 OBS_DIM = 39
 ACT_DIM = 4
 FRAME_DIM = 18  # hand(3) + gripper(1) + objects padded to 14

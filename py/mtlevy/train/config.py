@@ -9,9 +9,10 @@ import json
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Annotated, Literal
 
 import numpy as np
+import tyro
 
 from mtlevy.train.checkpoints import CHECKPOINT, read_meta
 
@@ -49,8 +50,9 @@ class TrainConfig:
     """Start afresh in an ``out`` that already holds a run (its logs and checkpoint are replaced)."""
     device: Literal["cpu", "cuda"] = "cpu"
     """Where the simulation and JAX run."""
-    env: Literal["mt10", "toy"] = "mt10"
-    """Environment: Meta-World MT10 on MuJoCo Warp, or the point-mass toy (``mtlevy.toy``)."""
+    env: Annotated[Literal["mt10", "mt50", "toy"], tyro.conf.arg(aliases=("--benchmark",))] = "mt10"
+    """Environment (also --benchmark): Meta-World's MT10 or MT50 on MuJoCo Warp, or the point-mass toy
+    (``mtlevy.toy``)."""
     envs_per_task: int = 1
     """Envs per task per run (the paper: 1)."""
     horizon: int = 150
@@ -111,8 +113,10 @@ class TrainConfig:
     (tanh(x) + 1) / 2: a fresh actor starts near -9) or clip (a hard clip of x)."""
     neighbors: str | None = None
     """MT-Lévy's neighbour order: paper (the paper's MT10 ranking, mtlevy.tasks.PAPER_NEIGHBORS),
-    minilm (distances between the shipped MiniLM embeddings), or a .npy/.json embeddings file (see
-    mtlevy.tasks.load_embeddings); None: paper on MT10 (the toy env ranks its tasks by goal direction)."""
+    care (distances between CARE's RoBERTa embeddings, shipped for all fifty MT50 tasks; on MT10 the
+    same order as paper), minilm (the shipped MiniLM embeddings, MT10), or a .npy/.json embeddings file
+    (see mtlevy.tasks.load_embeddings); None: paper on MT10, care on MT50 (the toy env ranks its tasks by
+    goal direction)."""
     eval_every: int = 200_000
     """Env steps per run between evaluations (0: only at the end)."""
     eval_episodes: int = 10
@@ -171,7 +175,9 @@ class TrainConfig:
     # ---------------------------------------------------------------------------------- derived
     @property
     def n_tasks(self) -> int:
-        return 10 if self.env == "mt10" else self.toy_tasks
+        from mtlevy.tasks import BENCHMARKS
+
+        return len(BENCHMARKS[self.env]) if self.env in BENCHMARKS else self.toy_tasks
 
     @property
     def envs_per_run(self) -> int:
@@ -308,13 +314,17 @@ class TrainConfig:
         if self.log_std_bound not in ("tanh", "clip"):
             raise ValueError(f"log_std_bound: must be 'tanh' or 'clip', got {self.log_std_bound!r}")
         if self.neighbors is not None:
-            if self.env != "mt10":
-                raise ValueError("neighbors: only for env=mt10 (the toy env ranks tasks by goal direction)")
-            if self.neighbors not in ("paper", "minilm"):
+            if self.env == "toy":
+                raise ValueError("neighbors: not for env=toy (the toy env ranks tasks by goal direction)")
+            if self.env == "mt50" and self.neighbors in ("paper", "minilm"):
+                raise ValueError(
+                    f"neighbors: {self.neighbors} covers MT10 only; MT50 takes care (the default) or a file"
+                )
+            if self.neighbors not in ("paper", "minilm", "care"):
                 path = Path(self.neighbors)
                 if path.suffix.lower() not in (".npy", ".json") or not path.is_file():
                     raise ValueError(
-                        f"neighbors: expected paper, minilm or an existing .npy/.json embeddings file, "
+                        f"neighbors: expected paper, care, minilm or an existing .npy/.json embeddings file, "
                         f"got {self.neighbors!r}"
                     )
 
@@ -379,14 +389,16 @@ class TrainConfig:
 def task_neighbors(cfg: TrainConfig) -> dict:
     """How MT-Lévy's explorers rank the job's tasks (``cfg.neighbors``): ``{"neighbors": ranking}`` or
     ``{"embeddings": matrix}``, keyword arguments of :class:`mtlevy.Explorer`."""
-    if cfg.env != "mt10":
+    if cfg.env == "toy":
         a = 2 * np.pi * np.arange(cfg.toy_tasks) / cfg.toy_tasks  # toy tasks: goal directions
         return {"embeddings": np.stack([np.cos(a), np.sin(a)], axis=1)}
     from mtlevy import tasks
 
-    if cfg.neighbors in (None, "paper"):
+    if cfg.env == "mt10" and cfg.neighbors in (None, "paper"):
         return {"neighbors": np.array(tasks.PAPER_NEIGHBORS)}
-    return {"embeddings": tasks.load_embeddings(None if cfg.neighbors == "minilm" else cfg.neighbors)}
+    # MT50's default: CARE's RoBERTa embeddings, the source of the paper's MT10 ranking
+    source = "care" if cfg.neighbors is None else cfg.neighbors
+    return {"embeddings": tasks.load_embeddings(source, tasks.BENCHMARKS[cfg.env])}
 
 
 PAPER_MAIN_METHODS = ("mhsac", "ez-greedy", "qmp", "mt-levy")

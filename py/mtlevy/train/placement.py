@@ -205,8 +205,8 @@ def make_env(
     world_ids=None,
 ):
     """The job's env. ``seed``: the reset draws; ``benchmark_seed`` (an int, or one per env: its run's
-    seed) fixes MT10's 50 variations per task (default: ``seed``; the toy env has none); evaluation
-    uses the training variations, as Meta-World's MT10 does. A sparse job's episodes end at their
+    seed) fixes the benchmark's 50 variations per task (default: ``seed``; the toy env has none); evaluation
+    uses the training variations, as Meta-World's MT10 and MT50 do. A sparse job's episodes end at their
     first success (the paper's sparse MDP). ``device``: the simulation's device (default
     ``cfg.device``; ``cuda:d`` for shard d); ``world_ids``: each env's reset stream."""
     device = cfg.device if device is None else device
@@ -216,9 +216,9 @@ def make_env(
 
         return ToyMT(cfg.toy_tasks, envs_per_task, cfg.reward, cfg.horizon, seed, device,
                      terminate_on_success=terminate, world_ids=world_ids)  # fmt: skip
-    from mtlevy.envs import MT10
+    from mtlevy.envs import ENVS
 
-    return MT10(
+    return ENVS[cfg.env](
         envs_per_task,
         cfg.reward,
         cfg.horizon,
