@@ -1,8 +1,9 @@
-"""Env steps per second of mtlevy's batched MT10 (MuJoCo Warp) vs Meta-World's own CPU envs.
+"""Env steps per second of mtlevy's batched MT10 or MT50 (MuJoCo Warp) vs Meta-World's own CPU envs.
 
 One step = one env step = frame_skip (5) physics steps. Run on the GPU host:
 
     python bench/bench_envs.py                      # CUDA: MT10 and per task vs N, + Meta-World
+    python bench/bench_envs.py --benchmark mt50     # the same for MT50
     python bench/bench_envs.py --device cpu --quick # small CPU smoke run (minutes)
 
 Meta-World runs in a subprocess (its package imports mujoco 3.x APIs): `--mw-python` names
@@ -10,7 +11,7 @@ the interpreter of a venv with metaworld 3.1.1 (default: ./.mwref/bin/python if 
 else this interpreter). With mujoco 4 installed, Meta-World's weld setup writes 11 of the 12
 `eq_data` entries; the worker adapts that one call and says so in the results.
 
-Writes a JSON report (`--out`) and prints a table; the headline is the MT10 speedup at the
+Writes a JSON report (`--out`) and prints a table; the headline is the benchmark's speedup at the
 largest N over Meta-World's best vectorised CPU configuration.
 """
 
@@ -38,19 +39,21 @@ def _jax_gpu():
         return None
 
 
-def bench_port(envs_per_task, device: str, steps: int, warmup: int, horizon: int = 150) -> dict:
+def bench_port(
+    envs_per_task, device: str, steps: int, warmup: int, horizon: int = 150, benchmark="mt10"
+) -> dict:
     import gc
 
     import numpy as np
     import warp as wp
 
-    from mtlevy.envs import MT10
+    from mtlevy.envs import ENVS
 
     cuda = device.startswith("cuda")
     jax_dev = _jax_gpu() if cuda else "cpu"
     output = "jax" if jax_dev is not None else "warp"  # no CUDA JAX: time with warp outputs
     t0 = time.perf_counter()
-    env = MT10(
+    env = ENVS[benchmark](
         envs_per_task=envs_per_task, device=device, horizon=horizon, on_bad_action="clip", output=output
     )
     build_s = time.perf_counter() - t0
@@ -190,7 +193,9 @@ def _save(report: dict, path: str) -> None:
 
 
 def _run_metaworld(args, report: dict, timeout: float) -> None:
-    from mtlevy.envs import MT10_ENV_IDS  # this interpreter has mtlevy; the worker gets Meta-World's ids
+    from mtlevy.envs import ENVS  # this interpreter has mtlevy; the worker gets Meta-World's ids
+
+    env_ids, label_all = ENVS[args.benchmark].env_ids, args.benchmark.upper()
 
     py = args.mw_python or (
         os.path.join(ROOT, ".mwref", "bin", "python")
@@ -198,14 +203,15 @@ def _run_metaworld(args, report: dict, timeout: float) -> None:
         else sys.executable
     )
     ncpu = os.cpu_count() or 1
-    mw_max = args.mw_max_envs or (10 if args.quick else max(10, min(40, ncpu)))
+    T = len(env_ids)
+    mw_max = args.mw_max_envs or (T if args.quick else max(T, min(4 * T, ncpu)))
     mw_steps = 20 if args.quick else 100
-    runs = [{"tasks": MT10_ENV_IDS, "num_envs": 10, "strategy": "sync", "steps": mw_steps}]
-    n = 10
+    runs = [{"tasks": env_ids, "num_envs": T, "strategy": "sync", "steps": mw_steps}]
+    n = T
     while n <= mw_max:
-        runs.append({"tasks": MT10_ENV_IDS, "num_envs": n, "strategy": "async", "steps": mw_steps})
+        runs.append({"tasks": env_ids, "num_envs": n, "strategy": "async", "steps": mw_steps})
         n *= 2
-    for name in MT10_ENV_IDS:
+    for name in env_ids:
         runs.append({"tasks": [name], "num_envs": 1, "strategy": "sync", "steps": mw_steps})
     print(f"== Meta-World CPU envs (gymnasium vector env) via {py}", flush=True)
     mw = bench_metaworld(py, runs, timeout)
@@ -215,15 +221,15 @@ def _run_metaworld(args, report: dict, timeout: float) -> None:
         return
     print(f"  {mw['note']}, {mw['cpus']} CPUs" + (f" ({mw['stopped']})" if "stopped" in mw else ""))
     for r in mw["runs"]:
-        label = "MT10" if len(r["tasks"]) == 10 else r["tasks"][0]
+        label = label_all if len(r["tasks"]) == T else r["tasks"][0]
         val = (
             f"{r['env_steps_per_s']:>13,.0f} {r['step_latency_ms']:>11.2f}"
             if "error" not in r
             else r["error"]
         )
         print(f"  {label:>24} {r['strategy']:>5} N={r['num_envs']:<5} {val}")
-    ok = [r for r in mw["runs"] if "error" not in r and len(r["tasks"]) == 10]
-    port_ok = [r for r in report["mt10"] if "error" not in r and "skipped" not in r]
+    ok = [r for r in mw["runs"] if "error" not in r and len(r["tasks"]) == T]
+    port_ok = [r for r in report[args.benchmark] if "error" not in r and "skipped" not in r]
     if ok and port_ok:
         best_mw = max(ok, key=lambda r: r["env_steps_per_s"])
         best = max(port_ok, key=lambda r: r["env_steps_per_s"])
@@ -246,10 +252,11 @@ def _run_metaworld(args, report: dict, timeout: float) -> None:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description="mtlevy MT10 env throughput vs Meta-World")
+    ap = argparse.ArgumentParser(description="mtlevy MT10/MT50 env throughput vs Meta-World")
+    ap.add_argument("--benchmark", choices=("mt10", "mt50"), default="mt10")
     ap.add_argument("--device", default="cuda")
     ap.add_argument("--quick", action="store_true", help="small sizes (CPU smoke run)")
-    ap.add_argument("--sizes", type=int, nargs="*", help="envs per task for the MT10 sweep")
+    ap.add_argument("--sizes", type=int, nargs="*", help="envs per task for the benchmark's sweep")
     ap.add_argument("--task-sizes", type=int, nargs="*", help="envs for the per-task sweep")
     ap.add_argument("--steps", type=int, default=None)
     ap.add_argument("--budget-s", type=float, default=300.0, help="skip port sizes starting after this")
@@ -279,7 +286,8 @@ def main() -> None:
         "host": platform.node(),
         "python": sys.version.split()[0],
         "one_step": "one env step = 5 physics steps (frame_skip)",
-        "mt10": [],
+        "benchmark": args.benchmark,
+        args.benchmark: [],
         "per_task": {},
         "metaworld": None,
         "cuda_device_max_connections": os.environ.get("CUDA_DEVICE_MAX_CONNECTIONS"),
@@ -296,24 +304,24 @@ def main() -> None:
         return time.perf_counter() - t_start > args.budget_s
 
     conn = report["cuda_device_max_connections"]
-    print(f"== mtlevy MT10 on {args.device} ({report['device_name']}), one step = 5 physics steps, "
-          f"CUDA_DEVICE_MAX_CONNECTIONS={conn}")  # fmt: skip
+    print(f"== mtlevy {args.benchmark.upper()} on {args.device} ({report['device_name']}), one step = 5 "
+          f"physics steps, CUDA_DEVICE_MAX_CONNECTIONS={conn}")  # fmt: skip
     head = f"{'envs/task':>9} {'N':>7} {'env steps/s':>13} {'latency ms':>11} {'build s':>8} {'warmup s':>9}"
     print(head + "  mode", flush=True)
     for e in sizes:
         if over_budget():
-            report["mt10"].append({"envs_per_task": e, "skipped": "time budget"})
+            report[args.benchmark].append({"envs_per_task": e, "skipped": "time budget"})
             print(f"{e:>9} skipped (time budget)")
             continue
         try:
-            r = bench_port(e, args.device, steps, warmup)
+            r = bench_port(e, args.device, steps, warmup, benchmark=args.benchmark)
         except Exception as ex:  # e.g. out of memory at the largest size: record and go on
             r = {"envs_per_task": e, "error": f"{type(ex).__name__}: {ex}"}
             print(f"{e:>9} error: {r['error'][:200]}")
-            report["mt10"].append(r)
+            report[args.benchmark].append(r)
             continue
         r["envs_per_task"] = e
-        report["mt10"].append(r)
+        report[args.benchmark].append(r)
         print(f"{e:>9} {r['num_envs']:>7} {r['env_steps_per_s']:>13,.0f} {r['step_latency_ms']:>11.2f} "
               f"{r['build_s']:>8.1f} {r['warmup_s']:>9.1f}  {r['step_mode']}", flush=True)  # fmt: skip
         _save(report, args.out)
@@ -321,10 +329,10 @@ def main() -> None:
     if not args.no_metaworld:  # before the per-task sweep, which the time budget may cut
         _run_metaworld(args, report, timeout=max(60.0, args.total_s - 60 - (time.perf_counter() - t_start)))
         _save(report, args.out)
-    from mtlevy.envs import MT10_TASKS
+    from mtlevy.envs import ENVS
 
     print("== per task (one scene alone)", flush=True)
-    for name in MT10_TASKS:
+    for name in ENVS[args.benchmark].task_names:
         report["per_task"][name] = []
         for n in task_sizes:
             if time.perf_counter() - t_start > args.total_s - 30:
@@ -332,7 +340,7 @@ def main() -> None:
                 print(f"{name:>24} {n:>7} skipped (time budget)")
                 continue
             try:
-                r = bench_port({name: n}, args.device, steps, warmup)
+                r = bench_port({name: n}, args.device, steps, warmup, benchmark=args.benchmark)
             except Exception as ex:
                 r = {"num_envs": n, "error": f"{type(ex).__name__}: {ex}"}
             report["per_task"][name].append(r)
