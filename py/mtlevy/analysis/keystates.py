@@ -34,7 +34,7 @@ def keystate_table(
 ) -> list[dict]:
     """Per method and distance: mean, min and max over seeds of the final logged key-state distance.
 
-    ``task``: one MT10 task name (its per-task columns), or None for the mean over tasks.
+    ``task``: one task name of the runs' benchmark (its per-task columns), or None for the mean over tasks.
     ``before_threshold``: only the training episodes before the task's success rate first passed
     rho_bar (the ``_before_sr`` columns), as the paper measures.
     """
@@ -71,9 +71,9 @@ def run_keystates(
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from mtlevy.tasks import mt10_task_name
+    from mtlevy.tasks import MT50_TASKS, task_name
 
-    task = None if task is None else mt10_task_name(task) or task  # "pick-place-v3" names pick-place
+    task = None if task is None else task_name(task, MT50_TASKS) or task  # "pick-place-v3" names pick-place
     rows = keystate_table(run_dirs, task, before_threshold)
     out = Path(out) if out is not None else Path(run_dirs[0]) / "plots"
     out.mkdir(parents=True, exist_ok=True)
