@@ -11,9 +11,10 @@
 #   stages       bench/bench_stages.py: each stage of the step alone [STAGES_RUNS STAGES_PREC] -> stages.*
 #   stages-xla   stages under two XLA options that may cut the learner's launch cost          -> stages_xla.md
 #   profile      bench/bench_profile.py: the step traced by JAX's profiler [PROFILE_RUNS]    -> profile.md
-#   warmup       tools/warp_warmup.py: MuJoCo Warp's kernels for the ten scenes, compiled    -> warmup.txt
+#   warmup       tools/warp_warmup.py: MuJoCo Warp's kernels for the scenes, compiled [BENCH] -> warmup.txt
 #   smoke        tools/gpu_smoke.py: golden parity on CUDA, graph against eager              -> smoke.txt
-#   envs         bench/bench_envs.py: MT10 on CUDA against Meta-World's own envs [ENVS_SIZES] -> envs.*
+#   envs         bench/bench_envs.py: MT10 on CUDA against Meta-World's own envs [ENVS_SIZES BENCH] -> envs.*
+#                (BENCH=mt50: MT50, -> envs_mt50.*)
 #   conn         envs with CUDA_DEVICE_MAX_CONNECTIONS 8 and 32                               -> envs_conn.md
 #   train        bench/bench_train.py, MT10, the authors' order [TRAIN_RUNS TRAIN_PREC]      -> train_mt10*
 #   train-first  the same with --update-first                                      -> train_mt10_first*
@@ -155,13 +156,14 @@ for stage in "$@"; do
     cpu) timeout 90 python3 bench/bench_decide.py --max-envs 16000000 --threads 1 16 2>&1 | tee "$OUT/cpu.md" ;;
     toy) timeout ${TOY_S:-200} python3 bench/bench_train.py --device cuda --env toy --steps 200 --runs 1 12 36 --json "$OUT/train_toy.json" 2>&1 | tee "$OUT/train_toy.md" ;;
     step-toy) timeout ${STEP_S:-120} python3 bench/bench_step.py --device cuda --env toy --runs 1 12 36 --json "$OUT/step_toy.json" 2>&1 | tee "$OUT/step_toy.md" ;;
-    warmup) timeout ${WARMUP_S:-300} python3 tools/warp_warmup.py 2>&1 | tee "$OUT/warmup.txt" ;;
+    warmup) timeout ${WARMUP_S:-300} python3 tools/warp_warmup.py --benchmark ${BENCH:-mt10} 2>&1 | tee "$OUT/warmup.txt" ;;
     smoke) timeout ${SMOKE_S:-300} python3 tools/gpu_smoke.py --steps 20 2>&1 | tee "$OUT/smoke.txt" ;;
     step) timeout ${STEP_S:-240} python3 bench/bench_step.py --device cuda --env mt10 --runs ${STEP_RUNS:-1 12 36} --json "$OUT/step_mt10.json" 2>&1 | tee "$OUT/step_mt10.md" ;;
-    envs) s=${ENVS_S:-200}  # the whole env benchmark's seconds: half for the MT10 sweep
+    envs) s=${ENVS_S:-200}  # the whole env benchmark's seconds: half for the benchmark's sweep
           mw=--mw-python=/tmp/mwpy; [ -d /tmp/mwsite/mujoco ] || mw=--no-metaworld
-          timeout $s python3 bench/bench_envs.py --device cuda $mw --out "$OUT/envs.json" \
-            --budget-s $((s / 2)) --total-s $((s - 20)) --sizes ${ENVS_SIZES:-1 16 256 4096} 2>&1 | tee "$OUT/envs.md" ;;
+          b=${BENCH:-mt10}; name=envs${BENCH:+_$BENCH}
+          timeout $s python3 bench/bench_envs.py --benchmark $b --device cuda $mw --out "$OUT/$name.json" \
+            --budget-s $((s / 2)) --total-s $((s - 20)) --sizes ${ENVS_SIZES:-1 16 256 4096} 2>&1 | tee "$OUT/$name.md" ;;
     train|train-first) name=train_mt10${stage#train}${TRAIN_PREC:+_$TRAIN_PREC}; name=${name//-/_}
           first=; [ $stage = train-first ] && first=--update-first  # else the authors' order
           timeout ${TRAIN_S:-300} python3 bench/bench_train.py --device cuda --env mt10 --steps 100 $first \

@@ -171,7 +171,7 @@ def _mt50_records(seed: int) -> tuple[metaworld.Benchmark, dict[str, tuple]]:
 
     def recording(name, init):
         def __init__(self, *a, **kw):
-            states[name] = np.random.get_state()
+            states[name] = np.random.get_state()  # noqa: NPY002 (Meta-World draws from the legacy global)
             init(self, *a, **kw)
 
         return __init__
@@ -211,8 +211,8 @@ def record_mt50(out_dir: str, names: list[str]) -> None:
                 acts, obs, rew, suc = _rollout(env, actions=rng.uniform(-1, 1, size=(GOLDEN_STEPS, 4)))
             else:
                 acts, obs, rew, suc = _rollout(env, policy=policy)
-            for field, value in zip(("actions", "obs", "reward", "success"), (acts, obs, rew, suc), strict=True):
-                rec[f"{kind}__{field}"] = value
+            fields = {"actions": acts, "obs": obs, "reward": rew, "success": suc}
+            rec.update({f"{kind}__{field}": value for field, value in fields.items()})
             rec[f"{kind}__variation"] = np.array(variation)
             env.close()
         succ, first = _expert_episodes(bench, name)

@@ -1,8 +1,9 @@
-"""Compile MuJoCo Warp's CUDA kernels for every MT10 scene at once, one process per task, so a fresh
-GPU host fills Warp's kernel cache in the time of the slowest scene rather than of all ten in a row
-(the first compile otherwise takes minutes; every later process loads the cache).
+"""Compile MuJoCo Warp's CUDA kernels for every scene of MT10 (or MT50) at once, one process per task
+(at most --jobs at a time), so a fresh GPU host fills Warp's kernel cache in the time of the slowest
+scenes rather than of all of them in a row (the first compile otherwise takes minutes; every later
+process loads the cache).
 
-    python tools/warp_warmup.py [--device cuda]
+    python tools/warp_warmup.py [--device cuda] [--benchmark mt50] [--jobs 16]
 """
 
 from __future__ import annotations
@@ -14,9 +15,9 @@ import time
 
 CHILD = """
 import os, sys, time, numpy as np
-from mtlevy.envs import MT10
+from mtlevy.envs import ENVS
 t = time.perf_counter()
-env = MT10(envs_per_task={{{task!r}: 1}}, device={device!r})
+env = ENVS[{bench!r}](envs_per_task={{{task!r}: 1}}, device={device!r})
 env.reset()
 env.step(np.zeros((1, 4), np.float32))  # compiles, then captures the step
 env.step(np.zeros((1, 4), np.float32))
@@ -28,14 +29,18 @@ os._exit(0)  # the cache is written; skip teardown, where a native thread aborte
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--device", default="cuda")
+    ap.add_argument("--benchmark", choices=("mt10", "mt50"), default="mt10")
+    ap.add_argument("--jobs", type=int, default=16, help="processes at a time (one per scene)")
     args = ap.parse_args()
-    from mtlevy.envs import MT10_TASKS
+    from mtlevy.tasks import BENCHMARKS
 
     t0 = time.perf_counter()
-    procs = [
-        subprocess.Popen([sys.executable, "-c", CHILD.format(task=t, device=args.device)]) for t in MT10_TASKS
-    ]
-    codes = [p.wait() for p in procs]
+    pending, running, codes = list(BENCHMARKS[args.benchmark]), [], []
+    while pending or running:
+        while pending and len(running) < args.jobs:
+            code = CHILD.format(task=pending.pop(0), device=args.device, bench=args.benchmark)
+            running.append(subprocess.Popen([sys.executable, "-c", code]))
+        codes.append(running.pop(0).wait())
     print(f"all scenes compiled in {time.perf_counter() - t0:.1f} s; exit codes {codes}", flush=True)
     return max(codes)
 
