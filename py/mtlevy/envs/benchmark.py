@@ -21,7 +21,7 @@ import warp as wp
 from mtlevy.tasks import BENCHMARKS, MT10_ENV_IDS, MT10_TASKS, MT50_ENV_IDS, MT50_TASKS, task_name
 
 from . import kernels as K
-from .scene import ResetTable, build_reset_table, load_model, reset_table, stack_reset_tables, warp_model
+from .scene import ResetTable, given_reset_table, load_model, reset_table, stack_reset_tables, warp_model
 from .tasks import TASKS
 from .types import (
     ACT_DIM,
@@ -327,7 +327,7 @@ class MetaWorldEnv:
         # one block of 50 variations per benchmark seed among the group's worlds
         seeds, block = np.unique(self.benchmark_seed[lo : lo + n], return_inverse=True)
         if spec.name in self._given_vectors:
-            table, block = build_reset_table(spec, self._given_vectors[spec.name]), np.zeros_like(block)
+            table, block = given_reset_table(spec.name, self._given_vectors[spec.name]), np.zeros_like(block)
         else:
             table = stack_reset_tables([reset_table(self.benchmark, spec.name, int(s)) for s in seeds])
         mjm = load_model(spec)  # welds set as Meta-World sets them, before upload

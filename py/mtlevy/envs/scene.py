@@ -233,6 +233,17 @@ def reset_table(benchmark: str, name: str, seed: int) -> ResetTable:
     return build_reset_table(TASKS[name], benchmark_variations(benchmark, seed)[name])
 
 
+def given_reset_table(name: str, vecs: np.ndarray) -> ResetTable:
+    """Task ``name``'s reset table for variation vectors of its own (computed once per process)."""
+    vecs = np.ascontiguousarray(vecs, dtype=np.float64)
+    return _given_table(name, vecs.tobytes(), vecs.shape)
+
+
+@cache
+def _given_table(name: str, data: bytes, shape: tuple[int, ...]) -> ResetTable:
+    return build_reset_table(TASKS[name], np.frombuffer(data).reshape(shape))
+
+
 def stack_reset_tables(tables: list[ResetTable]) -> ResetTable:
     """One table of several tables' variations, one after the other (row ``s * V + k``: table s's k)."""
     if len(tables) == 1:
