@@ -10,9 +10,10 @@ The fixtures are one file per task, tests/fixtures/metaworld/mt50/<task>.npz, wr
 * its golden trajectories (a random-action and an expert-action one, from Meta-World's variations),
   within MT10's tolerances (conftest.py);
 * Meta-World's scripted expert, paired episode by episode with Meta-World's on the same variations.
-  CI runs `EXPERT_VARIATIONS_CI` variations per task, picked by a seed it prints (set
-  MTLEVY_MT50_EXPERT_SEED to rerun a pick); MTLEVY_MT50_EXPERT_ALL=1 runs all 50, with MT10's
-  thresholds (the README gives that run's command and result).
+  On the CPU a step costs per task scene, not per world, so CI runs `EXPERT_TASKS_CI` tasks and
+  `EXPERT_VARIATIONS_CI` variations of each, picked by a seed it prints (MTLEVY_MT50_EXPERT_SEED reruns
+  a pick; MTLEVY_MT50_EXPERT_TASKS=a,b names the tasks); MTLEVY_MT50_EXPERT_ALL=1 runs every task on all
+  50 variations, with MT10's thresholds (the README gives that run's command and result).
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ EXPERT_ALL = os.environ.get("MTLEVY_MT50_EXPERT_ALL") == "1"
 # have MT10's tests), or all fifty with MTLEVY_MT50_EXPERT_ALL=1.
 PORTED = tuple(n for n in MT50_TASKS if n in TASKS and (MT50_FIXTURES / f"{n}.npz").exists())
 REPLAYED = PORTED if EXPERT_ALL else tuple(n for n in PORTED if n not in MT10_TASKS)
-EXPERT_VARIATIONS_CI = 5
+EXPERT_TASKS_CI, EXPERT_VARIATIONS_CI = 10, 5
 # paired outcomes (test_expert.py explains b and c): MT10's thresholds on 50 variations; on CI's 5 a
 # task may end at most one episode differently
 MAX_NET, MAX_DISCORDANT = (3, 5) if EXPERT_ALL else (1, 1)
@@ -113,30 +114,45 @@ def test_golden_trajectory_mt50(name, golden_kind, mt50_ref, port_golden_mt50, g
     )
 
 
-@pytest.fixture(scope="module")
-def expert_pick():
-    """Which variations the expert test runs: all 50, or CI's few, drawn from a printed seed."""
+def _expert_pick() -> tuple[tuple[str, ...], np.ndarray, str]:
+    """The tasks and variations the expert test runs (all, or CI's few, drawn from a seed), and why."""
+    named = [n for n in os.environ.get("MTLEVY_MT50_EXPERT_TASKS", "").split(",") if n]
     if EXPERT_ALL:
-        return np.arange(50)
+        return (
+            tuple(n for n in REPLAYED if n in named) if named else REPLAYED,
+            np.arange(50),
+            "all 50 variations",
+        )
     seed = int(os.environ.get("MTLEVY_MT50_EXPERT_SEED", np.random.SeedSequence().entropy % 10**6))
-    pick = np.sort(np.random.default_rng(seed).choice(50, EXPERT_VARIATIONS_CI, replace=False))
-    print(f"\nMT50 expert test: variations {pick.tolist()} (MTLEVY_MT50_EXPERT_SEED={seed})")
-    return pick
+    rng = np.random.default_rng(seed)
+    drawn = sorted(
+        rng.choice(REPLAYED, min(EXPERT_TASKS_CI, len(REPLAYED)), replace=False), key=REPLAYED.index
+    )
+    pick = np.sort(rng.choice(50, EXPERT_VARIATIONS_CI, replace=False))
+    tasks = tuple(n for n in REPLAYED if n in named) if named else tuple(drawn)
+    return tasks, pick, f"variations {pick.tolist()} (MTLEVY_MT50_EXPERT_SEED={seed})"
+
+
+EXPERT_TASKS, EXPERT_VARIATIONS, EXPERT_PICK = _expert_pick() if REPLAYED else ((), np.arange(0), "")
 
 
 @pytest.fixture(scope="module")
-def port_expert_mt50(mt50_ref, expert_pick):
+def port_expert_mt50(mt50_ref):
     from mtlevy.envs.expert import expert_success_rates
 
-    horizon = {int(mt50_ref[n]["expert_horizon"]) for n in REPLAYED}
+    print(f"\nMT50 expert test: {', '.join(EXPERT_TASKS)}; {EXPERT_PICK}")
+    horizon = {int(mt50_ref[n]["expert_horizon"]) for n in EXPERT_TASKS}
     assert len(horizon) == 1
-    vectors = {n: mt50_ref[n]["rand_vecs_seed0"] for n in REPLAYED}
-    return expert_success_rates(list(REPLAYED), horizon=horizon.pop(), seed=0, variations=expert_pick,
-                                benchmark="mt50", variation_vectors=vectors)  # fmt: skip
+    vectors = {n: mt50_ref[n]["rand_vecs_seed0"] for n in EXPERT_TASKS}
+    return expert_success_rates(
+        list(EXPERT_TASKS), horizon=horizon.pop(), seed=0, variations=EXPERT_VARIATIONS, benchmark="mt50",
+        variation_vectors=vectors,
+    )  # fmt: skip
 
 
-@pytest.mark.parametrize("name", REPLAYED)
-def test_expert_success_matches_metaworld_mt50(name, mt50_ref, expert_pick, port_expert_mt50):
+@pytest.mark.parametrize("name", EXPERT_TASKS)
+def test_expert_success_matches_metaworld_mt50(name, mt50_ref, port_expert_mt50):
+    expert_pick = EXPERT_VARIATIONS
     ref = mt50_ref[name]["expert_success"][expert_pick]
     got = np.asarray(port_expert_mt50[name])
     b, c = int((got & ~ref).sum()), int((ref & ~got).sum())
