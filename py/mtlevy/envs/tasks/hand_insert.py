@@ -9,6 +9,10 @@ golden trajectories' early observation error is 5.5e-3 (random, steps 5-6) and 5
 step 5), over the 5e-3 tolerance, and the expert one reaches 8.4e-2 at step 45 (the gripper's
 opening on the block, the same collider). Meta-World itself on mujoco 4.0.1 gives the port's
 errors (5.4e-3, 5.9e-3, 8.4e-2). Measured on this machine's CPU, 2026-12-18.
+
+Over the 50 variations of benchmark seed 0 the scripted expert succeeds on 0.92 in the port and
+1.00 in the fixture (only Meta-World: 5, 16, 37, 43), over MT10's paired thresholds; Meta-World
+itself on mujoco 4.0.1 (one contact per convex pair) succeeds on 0.94 (fails 5, 16, 43).
 """
 
 import numpy as np

@@ -10,6 +10,11 @@ gives 1.
 C MuJoCo 4.0.1 on the port's model (one contact per convex pair, as here) reproduces the port's
 errors (8.2e-3 at step 1, 7.1e-2 at step 45); the random trajectory stays within 5.3e-4. Measured
 on this machine's CPU, 2026-12-18.
+
+Over the 50 variations of benchmark seed 0 the scripted expert succeeds on 0.92 in the port and
+0.90 in the fixture (only the port: 19, 20, 23, 32; only Meta-World: 6, 38, 40), over MT10's paired
+thresholds; Meta-World itself on mujoco 4.0.1 (one contact per convex pair) differs from its mujoco
+3.3.0 outcomes on the same variations and on 17 (0.94).
 """
 
 import numpy as np

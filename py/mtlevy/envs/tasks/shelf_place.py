@@ -9,6 +9,11 @@ in MuJoCo Warp's port by google-deepmind/mujoco_warp#822): from the same state a
 (e.g. -0.0048 vs -0.0095 m), so the fingers squeeze the block less. Meta-World itself on mujoco
 4.0.1 reproduces the port's trajectory (error 7.3e-2 at step 50, as the port's); the random
 trajectory stays within 4.3e-4. Measured on this machine's CPU, 2026-12-18.
+
+Over the 50 variations of benchmark seed 0 the scripted expert succeeds on 0.80 in the port and
+0.92 in the fixture (only the port: 24, 31, 46; only Meta-World: 1, 4, 5, 8, 21, 28, 36, 38, 41),
+over MT10's paired thresholds; Meta-World itself on mujoco 4.0.1 (one contact per convex pair)
+succeeds on 0.78, differing from its mujoco 3.3.0 outcomes on the same variations and on 30.
 """
 
 import numpy as np
