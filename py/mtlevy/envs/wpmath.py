@@ -115,6 +115,46 @@ def caging_reward_high_density(
     return (both + caging) / 2.0
 
 
+@wp.func
+def caging_reward_medium_density(
+    grip: float,
+    obj: wp.vec3,
+    obj_init: wp.vec3,
+    tcp: wp.vec3,
+    init_tcp: wp.vec3,
+    lpad_y: float,
+    rpad_y: float,
+    obj_radius: float,
+    pad_success_thresh: float,
+    reach_radius: float,
+    xz_thresh: float,
+    desired_effort: float,
+) -> float:
+    """SawyerXYZEnv._gripper_caging_reward with medium_density=True (the coffee mugs).
+
+    The caging and gripping terms of the high-density form, the gripper's effort counted up to
+    `desired_effort`, averaged with a reach term: the tool centre point within `reach_radius` of
+    the object, its margin the start distance less that radius.
+    """
+    l_margin = wp.abs(wp.abs(lpad_y - obj_init[1]) - pad_success_thresh)
+    r_margin = wp.abs(wp.abs(rpad_y - obj_init[1]) - pad_success_thresh)
+    cage_l = tol_long_tail(wp.abs(lpad_y - obj[1]), obj_radius, pad_success_thresh, l_margin)
+    cage_r = tol_long_tail(wp.abs(rpad_y - obj[1]), obj_radius, pad_success_thresh, r_margin)
+    cage_y = hamacher(cage_l, cage_r)
+
+    xz_margin = wp.length(wp.vec2(obj_init[0] - init_tcp[0], obj_init[2] - init_tcp[2])) - xz_thresh
+    xz_dist = wp.length(wp.vec2(tcp[0] - obj[0], tcp[2] - obj[2]))
+    cage_xz = tol_long_tail(xz_dist, 0.0, xz_thresh, xz_margin)
+
+    closed = wp.min(wp.max(grip, 0.0), desired_effort) / desired_effort
+    caging = hamacher(cage_y, cage_xz)
+    gripping = wp.where(caging > 0.97, closed, 0.0)
+    both = hamacher(caging, gripping)
+    reach_margin = wp.abs(wp.length(obj_init - init_tcp) - reach_radius)
+    reach = tol_long_tail(wp.length(obj - tcp), 0.0, reach_radius, reach_margin)
+    return (both + reach) / 2.0
+
+
 def as_float32(v: tuple[float, ...]) -> tuple[float, ...]:
     """Round to float32 and back, for constants Meta-World keeps in float32 arrays."""
     import numpy as np
