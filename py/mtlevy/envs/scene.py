@@ -32,13 +32,32 @@ def load_model(spec: TaskSpec) -> mujoco.MjModel:
     """The task's MJCF with the weld as Meta-World sets it, and one CCD contact per convex pair
     (multiccd off) as in Meta-World's mujoco 3.3.0, where more were an opt-in (mjENBL_MULTICCD).
     mujoco 4 makes them the default (4 contacts instead of 1 for the puck on the table), and
-    MuJoCo Warp makes them where C does not (2 per pad and claw on the door's handle)."""
-    model = mujoco.MjModel.from_xml_path(xml_path(spec.xml))
+    MuJoCo Warp makes them where C does not (2 per pad and claw on the door's handle). The body
+    pairs of `spec.inert_contacts` are excluded from colliding."""
+    if spec.inert_contacts:
+        model = _with_excludes(xml_path(spec.xml), spec.inert_contacts)
+    else:
+        model = mujoco.MjModel.from_xml_path(xml_path(spec.xml))
     for i in range(model.neq):
         if model.eq_type[i] == mujoco.mjtEq.mjEQ_WELD:
             model.eq_data[i, : _WELD_DATA.size] = _WELD_DATA
     model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_MULTICCD
     return model
+
+
+def _with_excludes(path: str, pairs: tuple[tuple[str, str], ...]) -> mujoco.MjModel:
+    """The MJCF at `path` compiled with an `<exclude>` per body pair (`TaskSpec.inert_contacts`)."""
+    s = mujoco.MjSpec.from_file(path)
+
+    def body(name: str) -> str:
+        b = s.body(name) or s.geom(name).parent
+        if not b.name:  # an unnamed body (Meta-World's plate): a name for the exclude to use
+            b.name = f"{name}_body"
+        return b.name
+
+    for a, b in pairs:
+        s.add_exclude(bodyname1=body(a), bodyname2=body(b))
+    return s.compile()
 
 
 def warp_model(model: mujoco.MjModel) -> mujoco.MjModel:

@@ -137,3 +137,7 @@ class TaskSpec:
     moved_body_pos: Callable[[Any], Any] | None = None
     # Meta-World's redraw condition of the variation vector (beyond min_separation): redraw while true
     redraw: Callable[[Any], bool] | None = None
+    # body pairs that never collide (`<exclude>`), a body given by its name or by one of its geoms':
+    # contacts C MuJoCo finds at exactly zero distance, in the gap and so never active, and float32
+    # MuJoCo Warp at -1e-8, active (a plate on its slide joints, flush with the table)
+    inert_contacts: tuple[tuple[str, str], ...] = field(default_factory=tuple)

@@ -115,6 +115,46 @@ def caging_reward_high_density(
     return (both + caging) / 2.0
 
 
+@wp.func
+def caging_reward_pads(
+    obj: wp.vec3,
+    obj_init: wp.vec3,
+    tcp: wp.vec3,
+    init_tcp: wp.vec3,
+    lpad_y: float,
+    rpad_y: float,
+    obj_radius: float,
+    grip_margin: float,
+    xz_thresh: float,
+) -> float:
+    """The `_gripper_caging_reward` that soccer, push-back, sweep and sweep-into define for themselves.
+
+    Each pad is rewarded for sitting on its own side of the object between `obj_radius` and 0.05
+    (caging) or `grip_margin` (gripping). The margins measure from Meta-World's `init_left_pad` /
+    `init_right_pad`, which are live views of the pads' current positions (`get_body_com` returns
+    `data.body(..).xpos`), so they follow the pads. Gripping counts once caged (> 0.95); the
+    gripper effort is not used.
+    """
+    pad_margin = 0.05
+    r_delta = obj[1] - rpad_y
+    l_delta = lpad_y - obj[1]
+    r_margin = wp.abs(wp.abs(r_delta) - pad_margin)
+    l_margin = wp.abs(wp.abs(l_delta) - pad_margin)
+    y_caging = hamacher(
+        tol_long_tail(r_delta, obj_radius, pad_margin, r_margin),
+        tol_long_tail(l_delta, obj_radius, pad_margin, l_margin),
+    )
+    y_gripping = hamacher(
+        tol_long_tail(r_delta, obj_radius, grip_margin, r_margin),
+        tol_long_tail(l_delta, obj_radius, grip_margin, l_margin),
+    )
+    xz_margin = wp.length(wp.vec2(obj_init[0] - init_tcp[0], obj_init[2] - init_tcp[2])) - xz_thresh
+    xz_dist = wp.length(wp.vec2(tcp[0] - obj[0], tcp[2] - obj[2]))
+    caging = hamacher(y_caging, tol_long_tail(xz_dist, 0.0, xz_thresh, xz_margin))
+    gripping = wp.where(caging > 0.95, y_gripping, 0.0)
+    return (caging + gripping) / 2.0
+
+
 def as_float32(v: tuple[float, ...]) -> tuple[float, ...]:
     """Round to float32 and back, for constants Meta-World keeps in float32 arrays."""
     import numpy as np
