@@ -1,0 +1,59 @@
+"""push-back-v3: push a block back towards the robot to a goal."""
+
+import numpy as np
+import warp as wp
+
+from ..types import AUX_LPAD, AUX_RPAD, AUX_TCP, CST_EXTRA, CST_INIT_TCP, CST_OBJ_INIT, CST_TARGET, TaskSpec
+from ..wpmath import as_float32, caging_reward_pads, hamacher, row3, tol_long_tail
+
+OBJ_RADIUS = 0.007
+TARGET_RADIUS = 0.05
+
+
+def prepare(ctx, vec):
+    # Meta-World keeps the block's settled height (after the hand reset) for start and goal
+    z = ctx.data.geom("objGeom").xpos[2]
+    target = np.array([vec[3], vec[4], z])
+    obj_init = np.array([vec[0], vec[1], z])
+    ctx.set_obj_xyz(obj_init)
+    return {"target": target, "obj_init": obj_init, "extra": [np.linalg.norm(obj_init - target)]}
+
+
+@wp.func
+def reward(
+    i: int, obs: wp.array2d[float], act: wp.array2d[float], aux: wp.array2d[float], cst: wp.array2d[float]
+) -> wp.vec4:
+    obj = row3(obs, i, 4)
+    tcp = row3(aux, i, AUX_TCP)
+    tcp_opened = obs[i, 3]
+    tcp_to_obj = wp.length(obj - tcp)
+    target_to_obj = wp.length(obj - row3(cst, i, CST_TARGET))
+    target_to_obj_init = cst[i, CST_EXTRA]
+    in_place = tol_long_tail(target_to_obj, 0.0, TARGET_RADIUS, target_to_obj_init)
+    grasped = caging_reward_pads(
+        obj, row3(cst, i, CST_OBJ_INIT), tcp, row3(cst, i, CST_INIT_TCP),
+        aux[i, AUX_LPAD + 1], aux[i, AUX_RPAD + 1], OBJ_RADIUS, OBJ_RADIUS + 0.003, 0.01,
+    )  # fmt: skip
+    r = hamacher(grasped, in_place)
+    if tcp_to_obj < 0.01 and tcp_opened > 0.0 and tcp_opened < 0.55:
+        if target_to_obj_init - target_to_obj > 0.01:
+            r = r + 1.0 + 5.0 * in_place
+    if target_to_obj < TARGET_RADIUS:
+        r = 10.0
+    return wp.vec4(r, wp.where(target_to_obj <= 0.07, 1.0, 0.0), tcp_to_obj, target_to_obj)
+
+
+SPEC = TaskSpec(
+    name="push-back",
+    xml="sawyer_push_back_v3.xml",
+    hand_init=as_float32((0.0, 0.6, 0.2)),  # Meta-World stores it as float32
+    reset_low=(-0.1, 0.8, 0.02, -0.1, 0.6, 0.0199),
+    reset_high=(0.1, 0.85, 0.02, 0.1, 0.7, 0.0201),
+    goal_low=(-0.1, 0.6, 0.0199),
+    goal_high=(0.1, 0.7, 0.0201),
+    obs_pos=("geom", "objGeom", (0.0, 0.0, 0.0)),
+    obs_quat=("geom_mat", "objGeom"),
+    prepare=prepare,
+    reward=reward,
+    min_separation=0.15,
+)
