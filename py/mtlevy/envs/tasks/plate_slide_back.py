@@ -7,7 +7,7 @@ At Meta-World's own state of step 36 mujoco 4.0.1 finds the claw and pad box-box
 twice as deep (2.7-3.2 mm against 1.3-1.6 mm, same points). The reward's `tcp z <= 0.03` branch
 then holds in Meta-World and not in the port for steps 40-48 (reward 1.42 against 7.1-8.8), so
 `test_golden_trajectory_mt50[expert-plate-slide-back]` fails its per-step reward bound (2.5); obs
-stay within 1.4e-3.
+stay within 1.4e-3 (Warp's CPU device, 2026-12-18).
 """
 
 from ..types import TaskSpec

@@ -3,10 +3,10 @@
 A residual of the engine, not of the port: the golden expert trajectory's ball orientation. The
 ball rolls while the gripper pushes it, and its quaternion (obs[7:11]) drifts from Meta-World's:
 up to 0.24 (up to sign) by step 50 in the port, 0.50 in C MuJoCo 4.0.1 on the same actions, with
-the position within 4.1e-3 and the rewards within 0.1 (2026-12-18, /tmp replays of
-`tests/fixtures/metaworld/mt50/soccer.npz`). At step 35 the two orientations also sit on either
-side of a branch of the matrix-to-quaternion conversion, so one step reads q against -q (1.42).
-`test_golden_trajectory_mt50[expert-soccer]` fails its late-obs bound (0.05) on these entries.
+the position within 4.1e-3 and the rewards within 0.1 (Warp's CPU device, 2026-12-18). At step 35
+the two orientations also sit on either side of a branch of the matrix-to-quaternion conversion,
+so one step reads q against -q (1.42). `test_golden_trajectory_mt50[expert-soccer]` fails its
+late-obs bound (0.05) on these entries.
 """
 
 import numpy as np
