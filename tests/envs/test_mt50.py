@@ -28,6 +28,16 @@ from mtlevy.envs.tasks import TASKS
 from mtlevy.tasks import MT10_TASKS, MT50_TASKS
 
 MT50_FIXTURES = Path(__file__).parent.parent / "fixtures" / "metaworld" / "mt50"
+MUJOCO4_FIXTURES = Path(__file__).parent.parent / "fixtures" / "metaworld" / "mujoco4" / "mt50"
+# Tasks where Meta-World's own engine, mujoco 3.3.0, differs from mujoco 4.0.1 (the engine MuJoCo Warp
+# follows) beyond MT10's tolerances: 3.3.0's box-box collider reports half the penetration depth of
+# face contacts (fixed since, in MuJoCo Warp by google-deepmind/mujoco_warp#822) and places a
+# cylinder's contacts elsewhere; each task module's docstring gives the measurements. Their golden and
+# expert tests compare with Meta-World on mujoco 4.0.1 (the fixtures in MUJOCO4_FIXTURES, which replay
+# the 3.3.0 fixtures' golden actions), and test_mujoco4_reference_is_needed checks that Meta-World on
+# 3.3.0 and on 4.0.1 do differ there beyond the same tolerances.
+MUJOCO4_REFERENCE = ("hand-insert", "peg-unplug-side", "shelf-place")
+_REFERENCE_FIELDS = ("__obs", "__reward", "__success", "expert_success")  # what mujoco 4's fixtures replace
 EXPERT_ALL = os.environ.get("MTLEVY_MT50_EXPERT_ALL") == "1"
 # The tasks with a port and a fixture; the golden and expert tests run those beyond MT10 (MT10's own
 # have MT10's tests), or all fifty with MTLEVY_MT50_EXPERT_ALL=1.
@@ -39,14 +49,43 @@ EXPERT_TASKS_CI, EXPERT_VARIATIONS_CI = 10, 5
 MAX_NET, MAX_DISCORDANT = (3, 5) if EXPERT_ALL else (1, 1)
 
 
-def _fixture(name: str) -> dict[str, np.ndarray]:
-    with np.load(MT50_FIXTURES / f"{name}.npz", allow_pickle=False) as z:
+def _fixture(name: str, folder: Path = MT50_FIXTURES) -> dict[str, np.ndarray]:
+    with np.load(folder / f"{name}.npz", allow_pickle=False) as z:
         return {k: z[k] for k in z.files}
+
+
+def _reference(name: str) -> dict[str, np.ndarray]:
+    """The task's reference: Meta-World on mujoco 3.3.0, or for MUJOCO4_REFERENCE its trajectories and
+    expert outcomes on mujoco 4.0.1 (the variations are the same: numpy draws them)."""
+    ref = _fixture(name)
+    if name in MUJOCO4_REFERENCE:
+        ref.update(
+            {k: v for k, v in _fixture(name, MUJOCO4_FIXTURES).items() if k.endswith(_REFERENCE_FIELDS)}
+        )
+    return ref
 
 
 @pytest.fixture(scope="module")
 def mt50_ref():
-    return {name: _fixture(name) for name in PORTED}
+    return {name: _reference(name) for name in PORTED}
+
+
+@pytest.mark.parametrize("name", MUJOCO4_REFERENCE)
+def test_mujoco4_reference_is_needed(name, golden_close):
+    """Meta-World itself, on mujoco 3.3.0 and on 4.0.1, from the same golden actions: outside MT10's
+    tolerances on at least one trajectory, so the engine, not the port, makes the difference."""
+    old, new = _fixture(name), _fixture(name, MUJOCO4_FIXTURES)
+    outside = []
+    for kind in ("random", "expert"):
+        np.testing.assert_array_equal(old[f"{kind}__actions"], new[f"{kind}__actions"])
+        got = {f: new[f"{kind}__{f}"] for f in ("obs", "reward", "success")}
+        try:
+            golden_close(
+                f"{name}__{kind}", kind, got, *(old[f"{kind}__{f}"] for f in ("obs", "reward", "success"))
+            )
+        except AssertionError as e:
+            outside.append(str(e))
+    assert outside, f"{name}: Meta-World on mujoco 3.3.0 and 4.0.1 agree; compare the port with 3.3.0"
 
 
 def _generator(ref: dict, seed: int) -> np.random.RandomState:
