@@ -57,6 +57,7 @@ def measure(args, runs: int, precision: str) -> dict:
 
     from common import timed_steps, warm_trainer
     from mtlevy.train import TrainConfig
+    from mtlevy.train.step_fns import act_args
 
     cfg = TrainConfig(
         seeds=tuple(range(runs)), env="toy", toy_tasks=10, device=args.device, steps=10**9,
@@ -67,29 +68,28 @@ def measure(args, runs: int, precision: str) -> dict:
     n = args.calls
     head, mode = tr.methods.decide(tr.episodes.reset)
     decisions = tr.place.put(tr.place.host_decisions(head, mode), tr.place.host_spec)  # already there
-    s = tr.states
+    s, fns = tr.states, tr.step_fns
     box = {"key": s.key, "prev": s.prev_act, "states": s}
 
     def act():
-        box["key"], box["prev"], a = tr._act(
-            s.sac.actor, s.sac.critic, box["key"], box["prev"], s.obs_stats, tr.obs, decisions, tr.qmp
-        )
+        given = s._replace(key=box["key"], prev_act=box["prev"])
+        box["key"], box["prev"], a = fns.act(*act_args(given, tr.obs, decisions, tr.qmp))
         return a
 
     a = act()
     packed = tr.env.step_packed(a)
 
     def update():
-        box["states"], info = tr._update(box["states"])
+        box["states"], info = fns.update(box["states"])
         return info
 
     out = {"runs": runs, "act": per_call_ms(act, n)}  # act donates the key and prev_act it is given
     box["states"] = s._replace(key=box["key"], prev_act=box["prev"])
     out |= {
         "env": per_call_ms(lambda: tr.env.step_packed(a), n),
-        "read": per_call_ms(lambda: jax.device_get(tr._to_host(packed)), n),
+        "read": per_call_ms(lambda: jax.device_get(fns.to_host(packed)), n),
         "update": per_call_ms(update, n),
-        "kernels": launch_count(tr._update.lower(box["states"]).compile().as_text()),
+        "kernels": launch_count(fns.update.lower(box["states"]).compile().as_text()),
     }
     tr.states = box["states"]
     wall, timers = timed_steps(tr, args.steps, sync=False)

@@ -39,7 +39,7 @@ def warm_trainer(cfg, extra_steps: int):
 
     t0 = time.perf_counter()
     tr = Trainer(cfg)
-    tr.obs = tr.reset_envs()
+    tr.start()
     for _ in range(cfg.warmup_steps + extra_steps):
         tr.step()
     jax.block_until_ready(tr.states)

@@ -1,14 +1,15 @@
 """What one vector step of training costs in fixed overhead: the trainer's jitted dispatches, its
-host <-> device transfers and its host syncs. Counted by wrapping the trainer's jitted functions and
-env steps (a numpy array among a call's arguments is an upload) and spying on ``jax.device_put`` /
-``jax.device_get`` / ``jax.block_until_ready``; any other implicit transfer is refused outright
-(``jax.transfer_guard("disallow")``, which the step lifts for host -> device around its actor call alone).
+host <-> device transfers and its host syncs. Counted by giving the trainer counting copies of its
+step functions (``Trainer.step_fns``, a numpy array among a call's arguments is an upload) and of its
+envs' steps, and spying on ``jax.device_put`` / ``jax.device_get`` / ``jax.block_until_ready``; any
+other implicit transfer is refused outright (``jax.transfer_guard("disallow")``, which the step lifts
+for host -> device around its actor call alone).
 
-    with StepCounter(trainer) as c:       # used by bench/bench_step.py and tests/learn/test_step_counts.py
+    with StepCounter(trainer) as c:       # used by bench/bench_step.py and tests/train/test_step_counts.py
         for _ in range(n):
             trainer.step()
     c.per_step(n)  # {"dispatches": ..., "h2d": ..., "d2h": ..., "syncs": ..., "env_steps": ...}
-    c.calls        # every counted call's name, in order ("_act", "step_packed", "device_get", ...)
+    c.calls        # every counted call's name, in order ("act", "step_packed", "device_get", ...)
 """
 
 from __future__ import annotations
@@ -43,9 +44,11 @@ class StepCounter(contextlib.AbstractContextManager):
 
     def __enter__(self):
         tr = self.trainer
-        for name in ("_act", "_learn", "_update", "_add", "_to_host", "_eval_act"):
-            self._patch(tr, name, "dispatches")
-        for env in tr.envs:
+        fns = tr.step_fns
+        counted = {name: self._count(f, "dispatches", name) for name, f in fns._asdict().items()}
+        tr.step_fns = fns._replace(**counted)
+        self._undo.append((tr, "step_fns", fns))
+        for env in tr.env.parts:
             self._patch(env, "step_packed", "env_steps")
         self._patch(jax, "device_put", "h2d")
         self._patch(jax, "device_get", "d2h")

@@ -70,7 +70,7 @@ def test_temperature_gradient_on_a_hand_computed_batch():
 def first_update(tmp_path, **kw) -> int:
     """The vector step (counted from 1) whose end shows the first gradient update."""
     tr = Trainer(toy_job(tmp_path, steps=10_000, eval_every=0, warmup_steps=8, **kw))
-    tr.obs = tr.reset_envs()
+    tr.start()
     for step in range(1, 20):
         tr.step()
         if int(np.asarray(tr.states.sac.updates)[0]) > 0:

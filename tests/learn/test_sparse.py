@@ -88,13 +88,13 @@ def test_sparse_toy_job_stores_exactly_its_successes_as_terminal(tmp_path, monke
     monkeypatch.setitem(ToyMT.__init__.__kwdefaults__, "success_radius", 0.5)
     cfg = toy_job(tmp_path / "x", reward="sparse", warmup_steps=1000, steps=6 * 60)
     tr = Trainer(cfg)
-    tr.obs = tr.reset_envs()
+    tr.start()
     for _ in range(60):
         tr.step()
     buf = jax.device_get(tr.states.buf)
     n = int(buf.size[0])
     reward, done = np.asarray(buf.reward)[0, :, :n], np.asarray(buf.done)[0, :, :n]
-    successes, episodes = tr.win_success.sum(), tr.win_episodes.sum()
+    successes, episodes = tr.episodes.win_success.sum(), tr.episodes.win_episodes.sum()
     assert 0 < successes < episodes  # some episodes ended at a success, the others at the horizon
     np.testing.assert_array_equal(done, reward)  # terminal exactly where the reward is 1
     assert done.sum() == successes  # one terminal transition per successful episode

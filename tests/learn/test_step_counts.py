@@ -10,13 +10,14 @@ import pytest
 
 from mtlevy.step_counts import StepCounter
 from mtlevy.train import Trainer
+from mtlevy.train.step_fns import act_args
 
 
 @pytest.mark.parametrize("method", [("mt-levy",), ("mhsac", "qmp", "ez-greedy")])
 def test_a_training_step_makes_one_transfer_each_way(tmp_path, method, toy_job):
     cfg = toy_job(tmp_path, method=method, seeds=(0, 1), steps=10_000, warmup_steps=3, eval_every=0)
     tr = Trainer(cfg)
-    tr.obs = tr.reset_envs()
+    tr.start()
     for _ in range(6):  # past the warm-up: both the add-only and the update step are compiled
         tr.step()
     jax.block_until_ready(tr.states)
@@ -32,23 +33,23 @@ def test_the_guard_catches_an_implicit_transfer(tmp_path, toy_job):
     # The counter is not vacuous: outside the actor's call (where the step allows its one upload, the
     # decisions) a numpy array handed to a jitted function is an implicit transfer, refused.
     tr = Trainer(toy_job(tmp_path, steps=10_000))
-    tr.obs = tr.reset_envs()
+    tr.start()
     tr.step()
     packed = np.asarray(tr.env.step_packed(tr.states.prev_act.reshape(-1, tr.env.act_dim)))
     with StepCounter(tr), pytest.raises(Exception, match="[Dd]isallowed host-to-device"):
-        tr._to_host(packed)
+        tr.step_fns.to_host(packed)
 
 
 def test_the_counter_counts_a_second_upload_inside_the_actors_call(tmp_path, toy_job):
     # Where the step allows the decisions' upload, any other host array would travel too: counted.
     tr = Trainer(toy_job(tmp_path, steps=10_000))
-    tr.obs = tr.reset_envs()
+    tr.start()
     tr.step()
-    s, decisions = tr.states, tr._host_decisions(*tr.methods.decide(tr.reset))
+    decisions = tr.place.host_decisions(*tr.methods.decide(tr.episodes.reset))
     obs = np.asarray(tr.obs)
     with StepCounter(tr) as c, jax.transfer_guard_host_to_device("allow"):
-        tr._act(s.sac.actor, s.sac.critic, s.key, s.prev_act, s.obs_stats, obs, decisions, tr.qmp)
-    assert c.per_step(1)["h2d"] == 2.0 and c.calls == ["_act"], (c.counts, c.calls)
+        tr.step_fns.act(*act_args(tr.states, obs, decisions, tr.qmp))
+    assert c.per_step(1)["h2d"] == 2.0 and c.calls == ["act"], (c.counts, c.calls)
 
 
 @pytest.mark.parametrize("update_first", [False, True])
@@ -59,11 +60,11 @@ def test_the_host_waits_for_the_done_rows_only_after_the_learner_is_dispatched(
     # so the device runs it while the rows travel and the host records them and decides the next step.
     cfg = toy_job(tmp_path, steps=10_000, warmup_steps=3, eval_every=0, update_first=update_first)
     tr = Trainer(cfg)
-    tr.obs = tr.reset_envs()
+    tr.start()
     for _ in range(6):
         tr.step()
     with StepCounter(tr) as c:
         tr.step()
-    order = ["_act", "_update", "step_packed", "_to_host", "_add"] if update_first else [
-        "_act", "step_packed", "_to_host", "_learn"]  # fmt: skip
+    order = ["act", "update", "step_packed", "to_host", "add"] if update_first else [
+        "act", "step_packed", "to_host", "learn"]  # fmt: skip
     assert c.calls == order + ["device_get"], c.calls

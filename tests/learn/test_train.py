@@ -232,9 +232,9 @@ def test_each_run_draws_mt10_variations_from_its_own_seed(tmp_path):
     ref = np.load(Path(__file__).parents[1] / "fixtures" / "metaworld" / "rand_vecs.npz", allow_pickle=False)
     cfg = TrainConfig(env="mt10", method=("mhsac",), seeds=(0, 1), hidden=(8,), eval_episodes=1)
     tr = Trainer(dataclasses.replace(cfg, out=tmp_path / "x", progress=False, plot=False))
-    obs = np.asarray(tr.reset_envs())
-    eval_obs = np.asarray(tr.eval_envs[0].reset())
-    for env, o in ((tr.envs[0], obs), (tr.eval_envs[0], eval_obs)):
+    obs = np.asarray(tr.env.reset())
+    eval_obs = np.asarray(tr.eval_env.parts[0].reset())
+    for env, o in ((tr.env.parts[0], obs), (tr.eval_env.parts[0], eval_obs)):
         # simulation layout: task-major, then run: world (k, r) is run r's env of task k
         variation = env.state_dict()["variation"]
         for w in range(env.num_envs):
@@ -297,8 +297,8 @@ def test_keystate_distances_by_hand(tmp_path, toy_job):
     success = (e >= 50) & (e < 61)
     near = np.where(e < 61, 1.0 + e / 1000, 0.1 + e / 10_000)  # later episodes come closer
     rows = np.column_stack([np.zeros(200), np.zeros(200), success, near, 2 * near, 3 * near])
-    tr.keystate = [rows, np.array([[0, 2, 0, 5.0, 6.0, 7.0]])]  # task 2: one episode; task 1: none
-    ks = tr.keystate_distances()  # (runs, tasks, [all, before rho_bar], distances)
+    tr.episodes.keystate = [rows, np.array([[0, 2, 0, 5.0, 6.0, 7.0]])]  # task 2: one episode; task 1: none
+    ks = tr.episodes.keystate_distances()  # (runs, tasks, [all, before rho_bar], distances)
     # all 200 episodes: the lowest 2 (1%) are episodes 61 and 62; before rho_bar, 61 episodes: the
     # lowest 1 is episode 0
     np.testing.assert_allclose(ks[0, 0, 0], np.array([1, 2, 3]) * (0.1 + 61.5 / 10_000))

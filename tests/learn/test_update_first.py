@@ -24,7 +24,7 @@ def test_update_first_moves_only_the_updates_sample(tmp_path, toy_job):
     a = Trainer(toy_job(tmp_path / "a", steps=10_000, warmup_steps=w, eval_every=0))
     b = Trainer(toy_job(tmp_path / "b", steps=10_000, warmup_steps=w, eval_every=0, update_first=True))
     for tr in (a, b):
-        tr.obs = tr.reset_envs()
+        tr.start()
         for _ in range(w):
             tr.step()
     assert same(a.states, b.states)
@@ -36,7 +36,7 @@ def test_update_first_moves_only_the_updates_sample(tmp_path, toy_job):
 
 def test_update_first_makes_one_more_dispatch_and_no_more_transfers(tmp_path, toy_job):
     tr = Trainer(toy_job(tmp_path, steps=10_000, warmup_steps=3, eval_every=0, update_first=True))
-    tr.obs = tr.reset_envs()
+    tr.start()
     for _ in range(6):
         tr.step()
     jax.block_until_ready(tr.states)

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
-from mtlevy.train.checkpoints import CHECKPOINT, read_meta
+from mtlevy.train.job_files import CHECKPOINT, CONFIG, holds_job, read_meta
 
 if TYPE_CHECKING:
     from mtlevy.agents import mhsac
@@ -489,13 +489,13 @@ def job_config(cfg: TrainConfig, given: set[str] | None = None) -> TrainConfig:
         raise ValueError(
             "overwrite: --resume continues the job in --out, --overwrite starts it afresh; pick one"
         )
-    if not (out / "config.json").exists() or not (out / CHECKPOINT).exists():
-        raise ValueError(f"resume: {out} holds no run to resume (config.json and {CHECKPOINT})")
+    if not holds_job(out):
+        raise ValueError(f"resume: {out} holds no run to resume ({CONFIG} and {CHECKPOINT})")
     try:
-        saved = TrainConfig.from_json(json.loads((out / "config.json").read_text()))
+        saved = TrainConfig.from_json(json.loads((out / CONFIG).read_text()))
         saved.validate()
     except (ValueError, TypeError, KeyError) as e:
-        raise ValueError(f"resume: {out / 'config.json'} is not a job's config ({e})") from None
+        raise ValueError(f"resume: {out / CONFIG} is not a job's config ({e})") from None
     read_meta(out / CHECKPOINT)  # a torn or corrupt file stops the job here, before any write
     defaults = TrainConfig()
     if given is None:

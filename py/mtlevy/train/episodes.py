@@ -26,6 +26,9 @@ KEYSTATE_WIDTH = 3 + len(DISTANCES)
 # The key-state sets, as eval.csv's column suffixes: over all training episodes, and over those before
 # the task's success rate first passed rho_bar (the episodes the paper's Fig. 4 measures).
 KEYSTATE_SETS = ("", "_before_sr")
+# Episodes' state (Episodes.state_dict): the running episodes (reset, ep_success, ep_min), the metrics
+# window (win_episodes, win_success), every ended episode's key-state row (keystate, last)
+STATE_KEYS = ("reset", "ep_success", "ep_min", "win_episodes", "win_success", "keystate")
 
 
 class Finished(NamedTuple):
@@ -67,6 +70,18 @@ class Episodes:
             self.ep_success[done] = False
             self.ep_min[done] = np.inf
         return Finished(run, task, succ)
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """A copy of the record (``STATE_KEYS``): the running episodes, the metrics window, the key-state
+        rows."""
+        d = {k: getattr(self, k).copy() for k in STATE_KEYS[:-1]}
+        return d | {"keystate": self.keystate_rows()}
+
+    def load_state_dict(self, d: dict[str, np.ndarray]) -> None:
+        """Sets the record to :meth:`state_dict`'s ``d`` (copied)."""
+        for k in STATE_KEYS[:-1]:
+            setattr(self, k, np.array(d[k]))
+        self.keystate = [np.asarray(d["keystate"]).reshape(-1, KEYSTATE_WIDTH)]
 
     def clear_window(self) -> None:
         """Opens a new metrics window (after its row is written)."""

@@ -136,10 +136,10 @@ def eval_rows(step, elapsed, success, keystate, hard, task_names):
 
 
 class Throughput:
-    """Env steps/s and updates/s of all of ``job``'s runs since the last call (none in the warm-up)."""
+    """Env steps/s and updates/s of all ``runs`` runs of the job ``cfg`` since the last call (none in the
+    warm-up), from vector step ``t``."""
 
-    def __init__(self, job, t: int):
-        cfg, runs = job.cfg, len(job.runs)
+    def __init__(self, cfg, runs: int, t: int):
         self.env_steps, self.updates = cfg.envs_per_run * runs, cfg.updates_per_step * runs
         self.warmup, self.last = cfg.first_update_step, (time.perf_counter(), t)
 

@@ -25,8 +25,10 @@ from mtlevy.tasks import HARD_TASKS
 from mtlevy.train import checkpoints, logs
 from mtlevy.train.config import TrainConfig, job_config
 from mtlevy.train.episodes import Episodes, evaluate
+from mtlevy.train.job_files import CONFIG
+from mtlevy.train.job_state import EnvStates, HostState
 from mtlevy.train.placement import Placement, job_envs
-from mtlevy.train.step_fns import build_step_fns, init_states
+from mtlevy.train.step_fns import act_args, build_step_fns, init_states
 
 # Where a vector step's wall time goes (Trainer.timers, seconds): the explorers' decisions alone (host),
 # the actor (decisions to the device, one actor call), the simulation (and the done rows' dispatch),
@@ -37,8 +39,9 @@ TIMERS = ("explore", "act", "sim", "learn", "host")
 
 class Trainer:
     """One job (all its runs): its parts, built once from the config, and its state (the device's
-    ``states``, the host's ``t``, ``obs``, ``episodes``, ``last_eval``), which :meth:`step` advances
-    and :mod:`checkpoints` saves. :meth:`run` trains, evaluates and checkpoints on their schedules."""
+    ``states``, the host's ``t``, ``obs``, ``episodes``, ``last_eval``: :meth:`host_state`), which
+    :meth:`step` advances and :mod:`checkpoints` saves. :meth:`run` trains, evaluates and checkpoints
+    on their schedules; a test or benchmark that steps by hand calls :meth:`start` first."""
 
     def __init__(self, cfg: TrainConfig):
         cfg = job_config(cfg)  # idempotent: train() passes one resolved with the CLI's flags
@@ -64,16 +67,18 @@ class Trainer:
         self.runs = self.methods.runs
         self.qmp = place.put(self.methods.qmp, place.run_spec)
         self.states = init_states(self.sac_cfg, place, run_seeds, env_task.size)
-        fns = build_step_fns(
+        self.step_fns = build_step_fns(
             self.sac_cfg, place, any_qmp=bool(self.methods.qmp.any()), qmp_score=cfg.qmp_score,
             updates_per_step=cfg.updates_per_step,
         )  # fmt: skip
-        self._act, self._learn, self._update, self._add = fns.act, fns.learn, fns.update, fns.add
-        self._eval_act, self._to_host = fns.eval_act, fns.to_host
+        self.layout = checkpoints.StateLayout(
+            [self.methods.rows(g) for g in range(len(self.methods))], place.buf_shards,
+            place.per_task_capacity, place.n_devices,
+        )  # fmt: skip
 
         # the host's state
         self.t = 0  # vector steps done
-        self.obs = None  # the simulation's observation (sharded, simulation order)
+        self.obs = None  # the simulation's observation (sharded, simulation order); None: not started
         self.episodes = Episodes(n_runs, env_task, T)
         self.last_eval: np.ndarray | None = None  # (R, T) success of the latest evaluation
         self.eval_env_used = False  # evaluate() has run: the eval env's reset draws have advanced
@@ -83,10 +88,55 @@ class Trainer:
         self._start = time.perf_counter()
         self.sync = False  # block on the device after each stage, so the timers split the step exactly
 
+    def start(self) -> None:
+        """Makes the job ready to :meth:`step`: a resumed job's state from its checkpoint (read whole
+        before anything is written), a fresh job's envs reset. Once; :meth:`run` calls it."""
+        if self.obs is not None:  # started already
+            return
+        if self.cfg.resume:
+            self._restore()
+        else:
+            self.obs = self.env.reset()
+
+    def host_state(self) -> HostState:
+        """The host's part of the job's state, as a value (copies of the episode statistics)."""
+        return HostState(
+            t=self.t, elapsed=self.elapsed(), obs=self.obs, episodes=self.episodes.state_dict(),
+            methods=self.methods.state_dict(), last_eval=self.last_eval, eval_env_used=self.eval_env_used,
+        )  # fmt: skip
+
+    def env_states(self) -> EnvStates:
+        """The simulations' state (the eval env's only once it has been reset)."""
+        return EnvStates(self.env.state_dict(), self.eval_env.state_dict() if self.eval_env_used else None)
+
+    def save(self) -> None:
+        """Writes the job's checkpoint (:func:`checkpoints.save`)."""
+        checkpoints.save(self.cfg, self.layout, self.states, self.host_state(), self.env_states())
+
+    def _restore(self) -> None:
+        """Sets the job's parts to the state in its checkpoint (:func:`checkpoints.restore`)."""
+        place = self.place
+        saved = checkpoints.restore(self.cfg, self.layout, self.states)
+        self.states = jax.device_put(saved.states, place.state_sharding(saved.states))
+        host = saved.host
+        self.methods.load_state_dict(host.methods)
+        self.t, self.elapsed0, self.last_eval = host.t, host.elapsed, host.last_eval
+        self.episodes.load_state_dict(host.episodes)
+        self.eval_env_used = host.eval_env_used
+        if saved.env.eval is not None:
+            self.eval_env.load_state_dict(saved.env.eval)
+        if saved.env.train is not None:
+            for env in self.env.parts:
+                env.reset()
+            self.env.load_state_dict(saved.env.train)
+            self.obs = place.put(host.obs, place.sim_spec)
+        else:  # every env starts a fresh episode
+            self.obs = self.env.reset()
+
     def step(self) -> None:
         """One vector step of every run: decide, act, simulate, read the done rows, learn, record the
         episodes that ended."""
-        cfg, place, clock = self.cfg, self.place, time.perf_counter
+        cfg, place, fns, clock = self.cfg, self.place, self.step_fns, time.perf_counter
         t0 = clock()
         head, mode = self.methods.decide(self.episodes.reset)
         t1 = clock()
@@ -95,26 +145,24 @@ class Trainer:
         decisions = place.host_decisions(head, mode)
         s = self.states  # the actor reads only the networks it samples from, not the replay
         with jax.transfer_guard_host_to_device("allow"):  # the step's one host -> device transfer
-            key, prev_act, act = self._act(
-                s.sac.actor, s.sac.critic, s.key, s.prev_act, s.obs_stats, self.obs, decisions, self.qmp
-            )
+            key, prev_act, act = fns.act(*act_args(s, self.obs, decisions, self.qmp))
         self.states = s._replace(key=key, prev_act=prev_act)
         learning = self.t >= cfg.first_update_step
         if learning and cfg.update_first:  # dispatched before the simulation, independent of it
-            self.states, self.last_info = self._update(self.states)
+            self.states, self.last_info = fns.update(self.states)
         self._wait(act)
         t2 = clock()
         packed = self.env.step_packed(act)  # every output of the step in one array (envs.types.unpack)
-        rows = self._to_host(packed)
+        rows = fns.to_host(packed)
         rows.copy_to_host_async()  # the done rows leave as soon as they exist, beside the learner
         self._wait(rows)
         t3 = clock()
         # The learner is dispatched before the host waits for the rows: the device goes on to it while
         # the rows travel and the host records them and decides the next step.
         if learning and not cfg.update_first:
-            self.states, self.last_info, self.obs = self._learn(self.states, self.obs, packed)
+            self.states, self.last_info, self.obs = fns.learn(self.states, self.obs, packed)
         else:  # the warm-up's steps, or the update went first
-            self.states, self.obs = self._add(self.states, self.obs, packed)
+            self.states, self.obs = fns.add(self.states, self.obs, packed)
         self._wait(self.states)
         t4 = clock()
         host = place.rows_to_run_order(jax.device_get(rows))  # the step's one device -> host read
@@ -131,8 +179,8 @@ class Trainer:
         """Trains to ``cfg.steps`` (or, for tests, stops after vector step ``stop_at`` as if killed).
         Returns the summary: final per-run mean success and timings."""
         cfg, total = self.cfg, self.cfg.vector_steps
+        self.start()
         if cfg.resume:
-            checkpoints.restore(self)  # reads everything before anything is written
             if self.t >= total:
                 print(f"the job in {self.out} has already run its {self.t * cfg.envs_per_run:,} env steps "
                       "per run; nothing changed (raise --steps to train on)")  # fmt: skip
@@ -142,7 +190,7 @@ class Trainer:
         eval_steps = cfg.horizon * max(1.0, cfg.eval_episodes / cfg.envs_per_task)
         bar = logs.Progress(total, self.t, cfg.first_update_step, every["eval"], ckpt_every=every["ckpt"],
                             eval_steps=eval_steps, show=cfg.progress)  # fmt: skip
-        rate = logs.Throughput(self, self.t)
+        rate = logs.Throughput(cfg, len(self.runs), self.t)
         deadline = time.perf_counter() + cfg.time_limit if cfg.time_limit else None
         out_of_time = False
         try:
@@ -162,7 +210,7 @@ class Trainer:
                     self.log_eval(run_logs, started)
                 if last or (every["ckpt"] and t % every["ckpt"] == 0):
                     with bar.checkpointing():
-                        checkpoints.save(self)
+                        self.save()
                 if out_of_time or (stop_at is not None and t >= stop_at):
                     break
         finally:
@@ -184,13 +232,11 @@ class Trainer:
         }
 
     def _start_outputs(self) -> logs.RunLogs:
-        """Writes the job's config (``steps`` may have risen), starts a fresh job's episodes and the
-        wall clock, and opens the runs' logs (a resumed job's rows after its checkpoint dropped)."""
+        """Writes the job's config (``steps`` may have risen), starts the wall clock, and opens the
+        runs' logs (a resumed job's rows after its checkpoint dropped)."""
         cfg = self.cfg
         self.out.mkdir(parents=True, exist_ok=True)
-        (self.out / "config.json").write_text(json.dumps(cfg.to_json(), indent=2) + "\n")
-        if not cfg.resume:
-            self.obs = self.env.reset()
+        (self.out / CONFIG).write_text(json.dumps(cfg.to_json(), indent=2) + "\n")
         self._start = time.perf_counter() - self.elapsed0  # wall time counts across resumes
         kept = self.t * cfg.envs_per_run if cfg.resume else -1  # -1: a fresh job keeps no row
         return logs.RunLogs(self.out, cfg.to_json(), self.runs, self.task_names, kept)
@@ -229,7 +275,7 @@ class Trainer:
     def evaluate(self) -> np.ndarray:
         """Success rate (R, T) of the mean action over ``eval_episodes`` episodes per task."""
         self.eval_env_used = True
-        return evaluate(self._eval_act, self.states, self.eval_env, self.cfg.horizon, len(self.runs))
+        return evaluate(self.step_fns.eval_act, self.states, self.eval_env, self.cfg.horizon, len(self.runs))
 
     def elapsed(self) -> float:
         """Wall time of the job so far, across resumes."""
@@ -238,45 +284,6 @@ class Trainer:
     def summary(self, elapsed: float) -> dict:
         return logs.summary(self.runs, self.task_names, self.hard, self.t * self.cfg.envs_per_run, elapsed,
                             self.last_eval, self.episodes.keystate_distances(), self.timers)  # fmt: skip
-
-    # ------------------------------------------------- handles of the tests and benchmarks (tests/, bench/)
-    def reset_envs(self):
-        """Resets the training env; returns its observation (sharded, simulation order)."""
-        return self.env.reset()
-
-    @property
-    def envs(self) -> list:
-        return self.env.parts
-
-    @property
-    def eval_envs(self) -> list:
-        return self.eval_env.parts
-
-    def _host_decisions(self, head, mode):
-        return self.place.host_decisions(head, mode)
-
-    @property
-    def reset(self) -> np.ndarray:
-        return self.episodes.reset
-
-    @property
-    def win_episodes(self) -> np.ndarray:
-        return self.episodes.win_episodes
-
-    @property
-    def win_success(self) -> np.ndarray:
-        return self.episodes.win_success
-
-    @property
-    def keystate(self) -> list:
-        return self.episodes.keystate
-
-    @keystate.setter
-    def keystate(self, rows: list) -> None:
-        self.episodes.keystate = rows
-
-    def keystate_distances(self) -> np.ndarray:
-        return self.episodes.keystate_distances()
 
 
 def train(cfg: TrainConfig, stop_at: int | None = None, given: set[str] | None = None) -> dict:

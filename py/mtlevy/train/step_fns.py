@@ -174,7 +174,8 @@ def to_host(packed, *, perm, obs_dim):
 
 
 class StepFns(NamedTuple):
-    """The jitted step functions over the whole mesh (their per-shard bodies above)."""
+    """The jitted step functions over the whole mesh (their per-shard bodies above): the stages of
+    :meth:`mtlevy.train.Trainer.step`, held as ``Trainer.step_fns``."""
 
     act: Callable  # (actor, critic, key, prev_act, obs_stats, obs, decisions, qmp) -> (key, prev_act, act);
     # donates key and prev_act
@@ -184,6 +185,13 @@ class StepFns(NamedTuple):
     # donates states
     eval_act: Callable  # (states, obs) -> act
     to_host: Callable  # (packed) -> rows
+
+
+def act_args(states: RunState, obs, decisions, qmp) -> tuple:
+    """:attr:`StepFns.act`'s arguments: the parts of ``states`` the actor reads, the simulation's
+    observation, the explorers' decisions and the runs' QMP flags."""
+    s = states
+    return s.sac.actor, s.sac.critic, s.key, s.prev_act, s.obs_stats, obs, decisions, qmp
 
 
 def build_step_fns(
