@@ -6,7 +6,8 @@
 
 The rollout is one episode of one world of ``mtlevy.envs.MT10`` (the run's reward and benchmark seed,
 so the scene's 50 variations are the ones the run trained on; ``--variation`` picks one), acted on by
-the actor of run ``(method, seed)`` of the job's ``checkpoint.npz``:
+the actor of run ``(method, seed)`` of the job's ``checkpoint.npz``, its input the observation
+normalised with the run's statistics where the job normalises them (``--obs-norm``, as in training):
 
 - ``mean``: the deterministic action ``tanh(mean)`` of the head (what evaluation uses);
 - ``sample``: a fresh tanh-Gaussian sample of the head each step (PRNG key from the run's seed);
@@ -46,11 +47,14 @@ import sys
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal, get_args
+from typing import TYPE_CHECKING, Literal, get_args
 
 import numpy as np
 
 from mtlevy.envs.scene_view import SCENE_CAMERA, camera_for, check_camera, goal_site, pose
+
+if TYPE_CHECKING:
+    from mtlevy.train.checkpoints import RunActor
 
 Policy = Literal["mean", "sample", "mt-levy"]
 GL = Literal["auto", "egl", "osmesa"]
@@ -159,7 +163,7 @@ def rollout(run_dir: Path, task: str, settings: RenderSettings = RenderSettings(
     import jax
     import jax.numpy as jnp
 
-    from mtlevy.agents import exploration, mhsac
+    from mtlevy.agents import exploration
     from mtlevy.envs import MT10, MT10_TASKS
     from mtlevy.envs.types import MAX_HORIZON, N_VARIATIONS
     from mtlevy.train.checkpoints import load_actor
@@ -199,15 +203,7 @@ def rollout(run_dir: Path, task: str, settings: RenderSettings = RenderSettings(
             explore = exploration.make("mt-levy", np.array([task_id]), 1, [run.seed], **kw)
     else:  # SAC's own exploration, the chosen head acting as the env's own: a fresh action each step
         explore = exploration.make("mhsac", np.array([head_id]), 1, [run.seed])
-    sac_cfg, actor, env_task = run.sac_cfg, run.actor, jnp.asarray([task_id])
-
-    @jax.jit
-    def act(obs, head, mode, prev, key):
-        if s.policy == "mean":  # evaluation's action (every mode is FRESH)
-            return mhsac.mean_action(sac_cfg, actor, obs, head)
-        sel = dict(qmp=False, qmp_score="own")  # the head's own sample: no critic
-        return exploration.select_action(sac_cfg, actor, None, obs, env_task, head, mode, prev, key, **sel)
-
+    act = policy_fn(run, s.policy, task_id)
     key = jax.random.PRNGKey(run.seed)
     prev = jnp.zeros((1, env.act_dim))
     o = np.asarray(obs)[0]
@@ -249,6 +245,29 @@ def rollout(run_dir: Path, task: str, settings: RenderSettings = RenderSettings(
         action=np.stack(rows["action"]).astype(np.float64),
         sim=states,
     )
+
+
+def policy_fn(run: RunActor, policy: str, task_id: int):
+    """The action of ``run``'s actor for one env of task ``task_id`` under ``policy``, jitted:
+    ``(obs (1, O), head (1,), mode (1,), prev (1, A), key) -> (1, A)``. The actor's input is the
+    observation normalised by the run's statistics of that task (training's ``step_fns.normalize``)."""
+    import jax
+    import jax.numpy as jnp
+
+    from mtlevy.agents import exploration, mhsac
+    from mtlevy.train.step_fns import normalize
+
+    sac_cfg, actor, env_task = run.sac_cfg, run.actor, jnp.asarray([task_id])
+
+    @jax.jit
+    def act(obs, head, mode, prev, key):
+        obs = normalize(sac_cfg, run.obs_stats, obs, env_task)
+        if policy == "mean":  # evaluation's action (every mode is FRESH)
+            return mhsac.mean_action(sac_cfg, actor, obs, head)
+        sel = dict(qmp=False, qmp_score="own")  # the head's own sample: no critic
+        return exploration.select_action(sac_cfg, actor, None, obs, env_task, head, mode, prev, key, **sel)
+
+    return act
 
 
 def _model_bytes(mjm) -> np.ndarray:

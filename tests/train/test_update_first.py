@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import jax
 import numpy as np
-from test_learner import toy_config
 
 from mtlevy.step_counts import StepCounter
 from mtlevy.train import Trainer
@@ -47,8 +46,8 @@ def test_update_first_makes_one_more_dispatch_and_no_more_transfers(tmp_path, to
     assert got == {"dispatches": 4.0, "h2d": 1.0, "d2h": 1.0, "syncs": 1.0, "env_steps": 1.0}, got
 
 
-def test_update_first_solves_toy_reaching(tmp_path):
+def test_update_first_solves_toy_reaching(tmp_path, toy_reaching):
     n = 3000  # vector steps, 8 envs per run, as test_learner's
-    cfg = toy_config(tmp_path, steps=8 * n, eval_every=8 * n, log_every=8 * 500, update_first=True)
+    cfg = toy_reaching(tmp_path, steps=8 * n, eval_every=8 * n, log_every=8 * 500, update_first=True)
     success = np.asarray(Trainer(cfg).run()["success"])
     assert success[0].mean() >= 0.9, success

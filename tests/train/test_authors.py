@@ -7,12 +7,12 @@ import dataclasses
 import math
 import subprocess
 import sys
+from functools import partial
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from toy_job import toy_job
 
 from mtlevy import Explorer, replay
 from mtlevy.agents import mhsac
@@ -67,9 +67,9 @@ def test_temperature_gradient_on_a_hand_computed_batch():
 
 
 # ------------------------------------------------------------------------------------ warm-up
-def first_update(tmp_path, **kw) -> int:
+def first_update(job, tmp_path, **kw) -> int:
     """The vector step (counted from 1) whose end shows the first gradient update."""
-    tr = Trainer(toy_job(tmp_path, steps=10_000, eval_every=0, warmup_steps=8, **kw))
+    tr = Trainer(job(tmp_path, steps=10_000, eval_every=0, warmup_steps=8, **kw))
     tr.start()
     for step in range(1, 20):
         tr.step()
@@ -78,11 +78,12 @@ def first_update(tmp_path, **kw) -> int:
     raise AssertionError("no update in 19 steps")
 
 
-def test_first_update_under_both_warm_up_rules(tmp_path):
+def test_first_update_under_both_warm_up_rules(tmp_path, toy_job):
     # toy job: 3 tasks x 2 envs = 6 transitions per vector step, batch 24, 8 random warm-up steps
-    assert first_update(tmp_path / "a", learning_starts="warmup") == 9  # after the 8 warm-up steps
-    assert first_update(tmp_path / "b", learning_starts="batch") == 4  # 4 steps store 24 transitions
-    assert first_update(tmp_path / "c", learning_starts="batch", update_first=True) == 5  # 24 before it
+    first = partial(first_update, toy_job)
+    assert first(tmp_path / "a", learning_starts="warmup") == 9  # after the 8 warm-up steps
+    assert first(tmp_path / "b", learning_starts="batch") == 4  # 4 steps store 24 transitions
+    assert first(tmp_path / "c", learning_starts="batch", update_first=True) == 5  # 24 before it
     # MT10, 10 envs: the authors update from vector step 128 (1280 stored), the paper from step 1001.
     assert PRESETS["authors"].first_update_step + 1 == 128
     assert PRESETS["paper"].first_update_step + 1 == 1001
@@ -266,7 +267,7 @@ def test_the_authors_preset_sets_every_difference():
     a.validate()
 
 
-def test_the_authors_settings_train_together(tmp_path):
+def test_the_authors_settings_train_together(tmp_path, toy_job):
     authors = PRESETS["authors"]
     names = ("weight_init", "tanh_logp", "learning_starts", "replay_sampling", "gate_every_step",
              "reset_counter", "matmul_precision")  # fmt: skip

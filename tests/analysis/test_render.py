@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 
+import jax
 import jax.numpy as jnp
 import mujoco
 import numpy as np
@@ -145,3 +146,23 @@ def test_render_bad_input(job, tmp_path):
     with pytest.raises(ValueError, match="camera: 'nowhere'"):
         run_render(job, "push", camera="nowhere", out=tmp_path)
     assert not list(tmp_path.glob("*.csv"))
+
+
+def test_render_acts_on_the_observation_normalised_as_in_training(normalised_job):
+    # a job with --obs-norm shared: render's action for one env of each task is the trainer's own
+    # evaluation action on the same observation (render normalises with the run's statistics)
+    from mtlevy.agents.exploration import FRESH
+    from mtlevy.analysis.render import policy_fn
+
+    tr = normalised_job
+    run = load_actor(tr.out, "mt-levy", 1)  # run 3
+    obs = np.asarray(tr.eval_env.reset())
+    want = np.asarray(tr.step_fns.eval_act(tr.states, obs))  # simulation order
+    cols = tr.place.eval.perm[3]  # run 3's envs, in run order: task-major
+    per_task = len(cols) // 3
+    prev, key = jnp.zeros((1, 4)), jax.random.PRNGKey(0)
+    for task in range(3):
+        col = cols[task * per_task]
+        act = policy_fn(run, "mean", task)
+        got = act(jnp.asarray(obs[col][None]), jnp.asarray([task]), jnp.asarray([FRESH]), prev, key)
+        np.testing.assert_allclose(np.asarray(got)[0], want[col], rtol=1e-5, atol=1e-6, err_msg=str(task))

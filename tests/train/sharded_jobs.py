@@ -1,4 +1,4 @@
-"""Jobs for tests/learn/test_sharding.py, run in a subprocess: XLA_FLAGS must give the forced CPU
+"""Jobs for tests/train/test_sharding.py, run in a subprocess: XLA_FLAGS must give the forced CPU
 devices before JAX starts. ``python sharded_jobs.py OUT`` writes, under OUT, the job of
 ``job_config`` (observations normalised, 2-step targets) on 1 device, on 4 devices (shard="runs"),
 the 4-device job killed and resumed, the job data parallel over 2 devices (shard="envs"), and
@@ -13,6 +13,8 @@ from pathlib import Path
 
 os.environ["XLA_FLAGS"] = os.environ.get("XLA_FLAGS", "") + " --xla_force_host_platform_device_count=4"
 
+sys.path.insert(0, str(Path(__file__).parents[1]))  # tests/: toy_jobs.py
+
 import jax  # noqa: E402
 
 jax.config.update("jax_platforms", "cpu")
@@ -21,11 +23,11 @@ import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 from jax.sharding import Mesh  # noqa: E402
 from jax.sharding import PartitionSpec as P  # noqa: E402
-from toy_job import toy_job  # noqa: E402
 
 from mtlevy import replay  # noqa: E402
 from mtlevy.agents import mhsac  # noqa: E402
 from mtlevy.train import TrainConfig, Trainer  # noqa: E402
+from toy_jobs import toy_job  # noqa: E402
 
 
 def job_config(out: Path, **kw) -> TrainConfig:

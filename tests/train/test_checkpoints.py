@@ -3,9 +3,12 @@ loading (``--resume``, ``mtlevy render``) only while these stay as they are."""
 
 from __future__ import annotations
 
+import jax
+import jax.numpy as jnp
 import numpy as np
 
 from mtlevy import checkpoint
+from mtlevy.agents import mhsac
 from mtlevy.train import Trainer, load_actor
 
 ACTOR = {f"Dense_{i}.{p}" for i in (0, 1) for p in ("kernel", "bias")} | {"head_w", "head_b"}
@@ -71,3 +74,23 @@ def test_checkpoint_keys_and_shapes(tmp_path, toy_job):
         np.testing.assert_array_equal(got, tree["groups"]["1"][f"sac.actor.params.{k}"][1], err_msg=k)
     assert set(run.method_state) == {"step", "head", "hold", "success_rate"}
     np.testing.assert_array_equal(run.method_state["hold"], tree["methods"]["1"]["1"]["hold"])
+
+
+def test_load_actor_acts_as_the_trainer_on_normalised_observations(normalised_job):
+    # mt-levy seed 1 is run 3; its actor, given the observation normalised by hand with the statistics
+    # load_actor returns, acts as the trainer's own evaluation does on the raw observation
+    tr = normalised_job
+    run = load_actor(tr.out, "mt-levy", 1)
+    st = jax.tree.map(np.asarray, run.obs_stats)
+    np.testing.assert_array_equal(st.count, [12 * 6])  # one group: every observation of 12 steps x 6 envs
+    obs = np.asarray(tr.eval_env.reset())
+    want = np.asarray(tr.step_fns.eval_act(tr.states, obs))  # simulation order
+    cols = tr.place.eval.perm[3]  # run 3's envs, in run order: task-major
+    o, a = obs[cols], want[cols]
+    task = jnp.asarray(np.repeat(np.arange(3), len(cols) // 3))
+    std = np.sqrt(st.m2[0] / st.count[0])
+    by_hand = np.clip((o - st.mean[0]) / (std + 0.01), -10, 10).astype(np.float32)
+    got = np.asarray(mhsac.mean_action(run.sac_cfg, run.actor, jnp.asarray(by_hand), task))
+    np.testing.assert_allclose(got, a, rtol=1e-5, atol=1e-6)
+    raw = np.asarray(mhsac.mean_action(run.sac_cfg, run.actor, jnp.asarray(o), task))
+    assert np.abs(raw - a).max() > 1e-3  # the statistics matter: the raw observation acts otherwise
