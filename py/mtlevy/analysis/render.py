@@ -142,11 +142,13 @@ def _task_name(name: str, what: str) -> str:
 
 def _resolve_run_dir(run_dir: Path, method: str | None, seed: int | None):
     """A job folder, or one run's folder inside it (``<job>/<method>/seed<k>``, whose config names it)."""
+    from mtlevy.train.job_files import CHECKPOINT, CONFIG
+
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise ValueError(f"run_dir: {run_dir} does not exist (expected a `mtlevy train --out` folder)")
-    if not (run_dir / "checkpoint.npz").exists() and (run_dir / "config.json").exists():
-        run_cfg = json.loads((run_dir / "config.json").read_text())
+    if not (run_dir / CHECKPOINT).exists() and (run_dir / CONFIG).exists():
+        run_cfg = json.loads((run_dir / CONFIG).read_text())
         if "job" in run_cfg:
             method = run_cfg["method"][0] if method is None else method
             seed = run_cfg["seeds"][0] if seed is None else seed

@@ -24,8 +24,14 @@ The parts, in the order a job uses them:
 - ``step_fns.py``: :class:`RunState` and the pure jitted step functions (act, learn, eval_act, to_host);
 - ``episodes.py``: episode statistics, key-state distances, evaluation;
 - ``logs.py``: the CSV/TensorBoard columns and rows, the progress bar, the summary;
-- ``checkpoints.py``: the checkpoint's layout, save, restore, :func:`load_actor`;
+- ``job_files.py``: the output folder's file names, the checkpoint's metadata;
+- ``job_state.py``: :class:`HostState` and :class:`EnvStates`, the host's and the simulations' state;
+- ``checkpoints.py``: the checkpoint's layout, save and restore of those values, :func:`load_actor`;
 - ``loop.py``: :class:`Trainer` (one job) with its vector step, and :func:`train`.
+
+Only ``loop.py`` knows the :class:`Trainer`; the others take and return values. ``config.py`` and
+``checkpoints.py`` both read ``job_files.py``, and ``checkpoints.py`` reads ``config.py``, not the
+other way round.
 """
 
 # Where each public name lives. They load on first use, so that ``mtlevy train --help`` reads
