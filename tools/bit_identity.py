@@ -10,7 +10,7 @@ The jobs: a toy-env job (two methods x two seeds, observations normalised, 2-ste
 whole; the same job killed after its first checkpoint's interval and resumed (``--steps`` first
 shortened, then raised with ``--resume``: save, restore and the logs' continuation); and a short MT10
 job (1 env per task, small networks). ``compare`` checks every array of every ``checkpoint.npz``
-with ``np.array_equal``, the checkpoint metadata but its wall time, every row of every
+with ``np.array_equal``, the checkpoint metadata but its wall time and output folder, every row of every
 ``metrics.csv`` and ``eval.csv`` but their wall-time columns, and ``summary.txt`` but its wall time.
 """
 
@@ -73,8 +73,9 @@ def differences(a: Path, b: Path) -> list[str]:
                     found.append(f"{rel}: keys differ: {sorted(set(zx.files) ^ set(zy.files))}")
                 for k in sorted(set(zx.files) & set(zy.files)):
                     if k == "__meta__":
-                        mx, my = json.loads(str(zx[k])), json.loads(str(zy[k]))
-                        mx.pop("elapsed", None), my.pop("elapsed", None)
+                        mx, my = (json.loads(str(z[k])) for z in (zx, zy))
+                        for m in (mx, my):  # wall time, and the folder the job was written to
+                            m.pop("elapsed", None), m["config"].pop("out", None)
                         same = mx == my
                     else:
                         same = zx[k].dtype == zy[k].dtype and np.array_equal(zx[k], zy[k], equal_nan=True)
