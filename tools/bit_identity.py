@@ -78,7 +78,9 @@ def differences(a: Path, b: Path) -> list[str]:
                             m.pop("elapsed", None), m["config"].pop("out", None)
                         same = mx == my
                     else:
-                        same = zx[k].dtype == zy[k].dtype and np.array_equal(zx[k], zy[k], equal_nan=True)
+                        x_, y_ = zx[k], zy[k]
+                        nan = x_.dtype.kind in "fc"  # NaN where nothing was measured counts as equal
+                        same = x_.dtype == y_.dtype and np.array_equal(x_, y_, equal_nan=nan)
                     checked += 1
                     if not same:
                         found.append(f"{rel}: {k} differs")
