@@ -130,9 +130,11 @@ def test_render_without_gl_still_writes_trajectory(job, tmp_path, monkeypatch):
 def test_render_bad_input(job, tmp_path):
     from mtlevy.analysis.render import run_render
 
-    with pytest.raises(ValueError, match="task: unknown MT10 task 'pick-plaice'"):
+    with pytest.raises(ValueError, match="task: unknown MT50 task 'pick-plaice'"):
         run_render(job, "pick-plaice", out=tmp_path)
-    with pytest.raises(ValueError, match="head: unknown MT10 task"):
+    with pytest.raises(ValueError, match="task: unknown MT10 task 'hammer'"):  # an MT50 task, not the job's
+        run_render(job, "hammer", out=tmp_path)
+    with pytest.raises(ValueError, match="head: unknown MT50 task"):
         run_render(job, "push", head="shove", out=tmp_path)
     with pytest.raises(ValueError, match="run_dir: .* does not exist"):
         run_render(tmp_path / "nothing-here", "push", out=tmp_path)

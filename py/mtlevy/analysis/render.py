@@ -1,10 +1,12 @@
-"""``mtlevy render``: roll out a trained policy on one MT10 scene; an animated GIF and the end-effector path.
+"""``mtlevy render``: roll out a trained policy on one scene of its benchmark (MT10 or MT50); an animated GIF
+and the end-effector path.
 
     mtlevy render runs/x --task pick-place                        # the task's own head, mean action
     mtlevy render runs/x --task drawer-open --head drawer-close   # another task's head (paper Fig. 5)
     mtlevy render runs/x --task push --policy mt-levy             # MT-Lévy's exploration, holds included
 
-The rollout is one episode of one world of ``mtlevy.envs.MT10`` (the run's reward and benchmark seed,
+The rollout is one episode of one world of ``mtlevy.envs.MT10`` or ``MT50`` (the run's benchmark, reward
+and benchmark seed,
 so the scene's 50 variations are the ones the run trained on; ``--variation`` picks one), acted on by
 the actor of run ``(method, seed)`` of the job's ``checkpoint.npz``, its input the observation
 normalised with the run's statistics where the job normalises them (``--obs-norm``, as in training):
@@ -20,8 +22,9 @@ Outputs in ``out`` (default ``RUN_DIR/render``), for a rollout of N steps:
 
 - ``<task>_trajectory.csv``: N + 1 rows; row 0 is the reset state, row t the state after step t.
   Columns: ``step, x, y, z`` (the end effector: the hand position of the observation, ``obs[0:3]``),
-  ``reward, success`` (of step t), ``head`` (the MT10 index of the head that acted; -1 in row 0, 10
-  for a uniform random action of ``mt-levy-no-sharing``), ``resample`` (1: a fresh action, 0: held),
+  ``reward, success`` (of step t), ``head`` (the benchmark's index of the head that acted; -1 in row 0,
+  the task count for a uniform random action of ``mt-levy-no-sharing``), ``resample`` (1: a fresh
+  action, 0: held),
   ``a0..a3`` (the action executed; NaN in row 0).
 - ``<task>_trajectory.png``: the path from above (x-y) and from the side (y-z), coloured by time, with
   the object's path and the goal.
@@ -105,6 +108,7 @@ class Rollout:
     task: str
     head_name: str
     policy: str
+    task_names: tuple[str, ...]  # the run's benchmark's tasks, which ``head`` indexes
     hand: np.ndarray  # (F, 3) obs[0:3]
     obj: np.ndarray  # (F, 3) obs[4:7]
     goal: np.ndarray  # (3,) the episode's target
@@ -131,12 +135,13 @@ class RenderResult:
     rollout: Rollout
 
 
-def _task_name(name: str, what: str) -> str:
-    from mtlevy.tasks import MT10_TASKS, mt10_task_name
+def _task_name(name: str, what: str, benchmark: str = "mt50") -> str:
+    from mtlevy.tasks import BENCHMARKS, task_name
 
-    short = mt10_task_name(name)  # "pick-place-v3" is accepted too
+    short = task_name(name, BENCHMARKS[benchmark])  # "pick-place-v3" is accepted too
     if short is None:
-        raise ValueError(f"{what}: unknown MT10 task {name!r}; expected one of {', '.join(MT10_TASKS)}")
+        known = ", ".join(BENCHMARKS[benchmark])
+        raise ValueError(f"{what}: unknown {benchmark.upper()} task {name!r}; expected one of {known}")
     return short
 
 
@@ -166,7 +171,7 @@ def rollout(run_dir: Path, task: str, settings: RenderSettings = RenderSettings(
     import jax.numpy as jnp
 
     from mtlevy.agents import exploration
-    from mtlevy.envs import MT10, MT10_TASKS
+    from mtlevy.envs import ENVS
     from mtlevy.envs.types import MAX_HORIZON, N_VARIATIONS
     from mtlevy.train.checkpoints import load_actor
 
@@ -182,16 +187,18 @@ def rollout(run_dir: Path, task: str, settings: RenderSettings = RenderSettings(
     run_dir, method, seed = _resolve_run_dir(run_dir, s.method, s.seed)
     run = load_actor(run_dir, method, seed)
     cfg = run.cfg
-    if cfg.env != "mt10":
-        raise ValueError(f"run_dir: {run_dir} was trained on the {cfg.env!r} env; render needs mt10")
+    if cfg.env not in ENVS:
+        raise ValueError(f"run_dir: {run_dir} was trained on the {cfg.env!r} env; render needs mt10 or mt50")
+    task, head_name = _task_name(task, "task", cfg.env), _task_name(head_name, "head", cfg.env)
+    names = ENVS[cfg.env].task_names
     steps = cfg.horizon if s.steps is None else s.steps
     if not 1 <= steps < MAX_HORIZON:
         raise ValueError(f"steps: must be in [1, {MAX_HORIZON - 1}], got {steps}")
-    task_id, head_id = MT10_TASKS.index(task), MT10_TASKS.index(head_name)
+    task_id, head_id = names.index(task), names.index(head_name)
 
     # One world; the run's benchmark seed (its own seed) gives the variations it trained on.
     # The horizon is one step longer than the rollout, so the world is never reset inside it.
-    env = MT10({task: 1}, cfg.reward, steps + 1, run.seed, s.device, benchmark_seed=run.seed)
+    env = ENVS[cfg.env]({task: 1}, cfg.reward, steps + 1, run.seed, s.device, benchmark_seed=run.seed)
     obs = env.reset(variation=np.array([s.variation]))
     if s.policy == "mt-levy":
         kw = dict(cfg.method_kwargs(), explorer_backend="cpu")  # the run's settings, on the CPU
@@ -224,7 +231,7 @@ def rollout(run_dir: Path, task: str, settings: RenderSettings = RenderSettings(
         rows["obj"].append(o[4:7])
         rows["reward"].append(float(np.asarray(reward)[0]))
         rows["success"].append(bool(np.asarray(info["success"])[0]))
-        rows["head"].append(int(h[0]) if mode[0] != exploration.RANDOM else len(MT10_TASKS))
+        rows["head"].append(int(h[0]) if mode[0] != exploration.RANDOM else len(names))
         rows["resample"].append(bool(mode[0] != exploration.HOLD))
         rows["action"].append(np.asarray(prev)[0])
         sim.append(env.world_state(0))
@@ -237,6 +244,7 @@ def rollout(run_dir: Path, task: str, settings: RenderSettings = RenderSettings(
         task=task,
         head_name=head_name,
         policy=s.policy,
+        task_names=names,
         hand=np.stack(rows["hand"]).astype(np.float64),
         obj=np.stack(rows["obj"]).astype(np.float64),
         goal=states["target"][0].astype(np.float64),
@@ -340,9 +348,7 @@ def _frame_labels(r: Rollout) -> list[str]:
 
 
 def _head(r: Rollout, t: int) -> str:
-    from mtlevy.tasks import MT10_TASKS
-
-    return MT10_TASKS[r.head[t]] if 0 <= r.head[t] < len(MT10_TASKS) else "random"
+    return r.task_names[r.head[t]] if 0 <= r.head[t] < len(r.task_names) else "random"
 
 
 def gl_candidates(gl: str = "auto") -> list[str]:
