@@ -1,4 +1,13 @@
-"""push-back-v3: push a block back towards the robot to a goal."""
+"""push-back-v3: push a block back towards the robot to a goal.
+
+A residual of the engine, not of the port: Meta-World's scripted expert is sensitive to it here. On
+the 50 variations of benchmark seed 0 (horizon 150) it succeeds on 0.68 in Meta-World (mujoco
+3.3.0), on 0.46 in Meta-World itself run on C MuJoCo 4.0.1 with multiccd off as in the port
+(12 variations lost, 1 gained), and on 0.56 in the port (6 lost: 25, 33, 34, 40, 42, 43; none
+gained), so the 50-variation expert test fails MT10's bounds (b 0, c 6; Warp's CPU device,
+2026-12-18). The pads push the block box to box, where mujoco 4.0.1 finds contacts about twice
+as deep as 3.3.0 at the same state (see plate-slide-back).
+"""
 
 import numpy as np
 import warp as wp
