@@ -5,8 +5,8 @@ the 50 variations of benchmark seed 0 (horizon 150) it succeeds on 0.68 in Meta-
 3.3.0), on 0.46 in Meta-World itself run on C MuJoCo 4.0.1 with multiccd off as in the port
 (12 variations lost, 1 gained), and on 0.56 in the port (6 lost: 25, 33, 34, 40, 42, 43; none
 gained), so the 50-variation expert test fails MT10's bounds (b 0, c 6; Warp's CPU device,
-2026-12-18). The pads push the block box to box, where mujoco 4.0.1 finds contacts about twice
-as deep as 3.3.0 at the same state (see plate-slide-back).
+2026-12-18). The pads push the block box to box: the contacts whose depth changed between the two
+versions in plate-slide-back (about twice as deep in 4.0.1 at the same state).
 """
 
 import numpy as np
