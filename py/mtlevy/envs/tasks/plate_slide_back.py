@@ -5,10 +5,10 @@ plate from step 30, and the hand rests 1.2 mm higher than in Meta-World (step 40
 in the port, 0.07515 in C MuJoCo 4.0.1 on the same actions, 0.07389 in Meta-World's mujoco 3.3.0).
 At Meta-World's own state of step 36 mujoco 4.0.1 finds the claw and pad box-box contacts about
 twice as deep (2.7-3.2 mm against 1.3-1.6 mm, same points); on a tilted box resting on another
-4.0.1's depths are the corners' geometric penetration and 3.3.0's half of it. The reward's `tcp z <= 0.03` branch
-then holds in Meta-World and not in the port for steps 40-48 (reward 1.42 against 7.1-8.8), so
-`test_golden_trajectory_mt50[expert-plate-slide-back]` fails its per-step reward bound (2.5); obs
-stay within 1.4e-3 (Warp's CPU device, 2026-12-18).
+4.0.1's depths are the corners' geometric penetration and 3.3.0's half of it. The reward's
+`tcp z <= 0.03` branch then holds in Meta-World and not in the port for steps 40-48 (reward 1.42
+against 7.1-8.8), so `test_golden_trajectory_mt50[expert-plate-slide-back]` fails its per-step
+reward bound (2.5); obs stay within 1.4e-3 (Warp's CPU device, 2026-12-18).
 """
 
 from ..types import TaskSpec
