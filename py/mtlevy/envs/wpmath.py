@@ -76,8 +76,11 @@ def clamp01(x: float) -> float:
     return wp.min(wp.max(x, 0.0), 1.0)
 
 
+DENSITY_LOW, DENSITY_MEDIUM, DENSITY_HIGH = 0, 1, 2  # _gripper_caging_reward's density flags
+
+
 @wp.func
-def caging_reward_high_density(
+def gripper_caging_reward(
     grip: float,
     obj: wp.vec3,
     obj_init: wp.vec3,
@@ -87,14 +90,18 @@ def caging_reward_high_density(
     rpad_y: float,
     obj_radius: float,
     pad_success_thresh: float,
+    object_reach_radius: float,
     xz_thresh: float,
+    desired_gripper_effort: float,
+    density: int,
 ) -> float:
-    """SawyerXYZEnv._gripper_caging_reward with high_density=True (push, peg-insert-side).
+    """SawyerXYZEnv._gripper_caging_reward (density: DENSITY_LOW, _MEDIUM or _HIGH).
 
     The y part rewards each finger pad sitting between the object's radius and the success
     threshold from the object, with a margin that grows as the object leaves its start; the
     xz part rewards the tool centre point over the object; closing the gripper only counts
-    once the object is caged.
+    once the object is caged. High density averages that with the caging alone, medium density
+    with reaching the object.
     """
     l_to_obj = wp.abs(lpad_y - obj[1])
     r_to_obj = wp.abs(rpad_y - obj[1])
@@ -108,11 +115,37 @@ def caging_reward_high_density(
     xz_dist = wp.length(wp.vec2(tcp[0] - obj[0], tcp[2] - obj[2]))
     cage_xz = tol_long_tail(xz_dist, 0.0, xz_thresh, xz_margin)
 
-    closed = clamp01(grip)
+    closed = wp.min(wp.max(grip, 0.0), desired_gripper_effort) / desired_gripper_effort
     caging = hamacher(cage_y, cage_xz)
     gripping = wp.where(caging > 0.97, closed, 0.0)
     both = hamacher(caging, gripping)
-    return (both + caging) / 2.0
+    if density == DENSITY_HIGH:
+        both = (both + caging) / 2.0
+    elif density == DENSITY_MEDIUM:
+        reach_margin = wp.abs(wp.length(obj_init - init_tcp) - object_reach_radius)
+        reach = tol_long_tail(wp.length(obj - tcp), 0.0, object_reach_radius, reach_margin)
+        both = (both + reach) / 2.0
+    return both
+
+
+@wp.func
+def caging_reward_high_density(
+    grip: float,
+    obj: wp.vec3,
+    obj_init: wp.vec3,
+    tcp: wp.vec3,
+    init_tcp: wp.vec3,
+    lpad_y: float,
+    rpad_y: float,
+    obj_radius: float,
+    pad_success_thresh: float,
+    xz_thresh: float,
+) -> float:
+    """gripper_caging_reward with high density and full effort (push, peg-insert-side)."""
+    return gripper_caging_reward(
+        grip, obj, obj_init, tcp, init_tcp, lpad_y, rpad_y, obj_radius, pad_success_thresh, 0.0, xz_thresh,
+        1.0, DENSITY_HIGH,
+    )  # fmt: skip
 
 
 def as_float32(v: tuple[float, ...]) -> tuple[float, ...]:
