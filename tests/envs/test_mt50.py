@@ -36,6 +36,17 @@ EXPERT_VARIATIONS_CI = 5
 # paired outcomes (test_expert.py explains b and c): MT10's thresholds on 50 variations; on CI's 5 a
 # task may end at most one episode differently
 MAX_NET, MAX_DISCORDANT = (3, 5) if EXPERT_ALL else (1, 1)
+# Golden trajectories beyond MT10's tolerances because mujoco 4 (the engine of the C reset and of MuJoCo
+# Warp) resolves one contact otherwise than Meta-World's mujoco 3.3.0: C MuJoCo 4.0.1 replaying the
+# same actions errs as the port does. The task modules' docstrings give the cause and the measurements;
+# strict, so a trajectory that comes within the tolerances fails here until it is taken off.
+GOLDEN_RESIDUALS = {
+    ("disassemble", "random"): "the nut's spin off the peg during the hand reset (reset obs 2.1e-3)",
+    ("disassemble", "expert"): "the nut's spin off the peg during the hand reset (reset obs 0.195)",
+    ("bin-picking", "random"): "the cube pushed out of the bin's wall (early obs 1.3e-2)",
+    ("stick-push", "expert"): "the pads' grip on the stick (late obs 0.073)",
+    ("stick-pull", "expert"): "the pads' grip on the stick (late obs 0.067)",
+}
 
 
 def _fixture(name: str) -> dict[str, np.ndarray]:
@@ -102,7 +113,10 @@ def port_golden_mt50(mt50_ref):
 
 
 @pytest.mark.parametrize("name", REPLAYED)
-def test_golden_trajectory_mt50(name, golden_kind, mt50_ref, port_golden_mt50, golden_close):
+def test_golden_trajectory_mt50(name, golden_kind, mt50_ref, port_golden_mt50, golden_close, request):
+    residual = GOLDEN_RESIDUALS.get((name, golden_kind))
+    if residual is not None:
+        request.applymarker(pytest.mark.xfail(reason=f"mujoco 4 vs 3.3.0: {residual}", strict=True))
     ref = mt50_ref[name]
     key = f"{name}__{golden_kind}"
     golden_close(

@@ -1,0 +1,73 @@
+"""disassemble-v3: lift a nut by its handle off a peg (the peg is placed under the nut per episode).
+
+Meta-World also moves the peg's top site; nothing but rendering reads that site.
+
+Residual (measured 2026-12-18 against the mt50 fixture, Meta-World 3.1.1 on mujoco 3.3.0): the reset
+turns the nut otherwise. During the 50-step hand reset the nut lies at its model pose, cut through by
+the freshly placed peg, and the contacts push it off the peg, spinning it; `_set_obj_xyz` then moves it
+back onto the peg keeping that spin, so the handle's bearing at reset is the outcome of 250 contact
+substeps. mujoco 4.0.1's convex collider (native CCD, capsule against cylinder) puts the first
+substep's contacts 1e-7 m from mujoco 3.3.0's, and the tumble amplifies that: on the golden
+variation the nut's quaternion at reset is (-0.929, 0, 0, 0.369) against Meta-World's
+(-0.826, 0, 0, 0.564), 0.195 in the observation (raw C MuJoCo 4.0.1 reproduces the port's value, so
+it is the engine version, not MuJoCo Warp). The golden trajectories therefore fail at reset
+(test_mt50.py's GOLDEN_RESIDUALS); the scripted expert is compared episode by episode as for every task.
+"""
+
+import numpy as np
+import warp as wp
+
+from ..types import AUX_LPAD, AUX_RPAD, AUX_SITE0, AUX_TCP, CST_INIT_TCP, CST_OBJ_INIT, CST_TARGET, TaskSpec
+from ..wpmath import DENSITY_HIGH, as_float32, gripper_caging_reward, row3, tol_long_tail
+from .assembly import HANDLE_HALF_LENGTH, handle_threshed, wrench_quat_reward
+
+
+def prepare(ctx, vec):
+    obj_init = vec[:3]
+    ctx.forward()  # after placing the peg (placed here before the hand reset, see scene.py)
+    ctx.set_obj_xyz(obj_init)
+    return {"target": obj_init + [0.0, 0.0, 0.15], "obj_init": obj_init, "extra": []}
+
+
+@wp.func
+def reward(
+    i: int, obs: wp.array2d[float], act: wp.array2d[float], aux: wp.array2d[float], cst: wp.array2d[float]
+) -> wp.vec4:
+    hand = row3(obs, i, 0)
+    wrench = row3(obs, i, 4)
+    center = row3(aux, i, AUX_SITE0)
+    tcp = row3(aux, i, AUX_TCP)
+    target = row3(cst, i, CST_TARGET)
+    quat = wrench_quat_reward(obs, i, wp.vec4(0.707, 0.0, 0.0, 0.707))
+    grab = gripper_caging_reward(
+        act[i, 3], handle_threshed(wrench, hand, HANDLE_HALF_LENGTH), row3(cst, i, CST_OBJ_INIT), tcp,
+        row3(cst, i, CST_INIT_TCP), aux[i, AUX_LPAD + 1], aux[i, AUX_RPAD + 1], 0.015, 0.02, 0.01, 0.01, 1.0,
+        DENSITY_HIGH,
+    )  # fmt: skip
+    lifted = center[2] > 0.02
+    to_place = wp.length(target + wp.vec3(0.0, 0.0, 0.1) - center)
+    in_place = 0.1 * wp.where(lifted, 1.0, 0.0) + 0.9 * tol_long_tail(to_place, 0.0, 0.02, 0.2)
+    r = (2.0 * grab + 6.0 * in_place) * quat
+    success = obs[i, 6] > target[2]
+    if success:
+        r = 10.0
+    return wp.vec4(r, wp.where(success, 1.0, 0.0), wp.length(wrench - tcp), wp.length(target - center))
+
+
+SPEC = TaskSpec(
+    name="disassemble",
+    xml="sawyer_assembly_peg.xml",
+    hand_init=as_float32((0.0, 0.4, 0.2)),  # Meta-World stores it as float32
+    reset_low=(0.0, 0.6, 0.025, -0.1, 0.6, 0.1699),
+    reset_high=(0.1, 0.75, 0.02501, 0.1, 0.75, 0.1701),
+    goal_low=(-0.1, 0.6, 0.1699 + 0.005),
+    goal_high=(0.1, 0.75, 0.1701 + 0.005),
+    obs_pos=("site", "RoundNut-8", (0.0, 0.0, 0.0)),
+    obs_quat=("body_quat", "RoundNut"),
+    prepare=prepare,
+    reward=reward,
+    moved_body="peg",
+    moved_body_pos=lambda vec: np.asarray(vec[:3]) + [0.0, 0.0, 0.03],
+    min_separation=0.1,
+    aux_sites=("RoundNut",),
+)
