@@ -140,6 +140,8 @@ class _Group:
     done: Any
     row0: np.ndarray  # int32 (n,): each world's first row in `table` (its benchmark seed's block)
     stream: Any = None
+    touch: tuple[int, int, int] | None = None  # geom ids (object, left pad, right pad) of touch_geom
+    pad_force: Any = None  # (n, 2) scratch of the touch test
 
 
 class MetaWorldEnv:
@@ -366,7 +368,10 @@ class MetaWorldEnv:
             done=wp.zeros(n, dtype=wp.uint8),
             row0=(N_VARIATIONS * block).astype(np.int32),
             stream=stream,
-        )
+            touch=None if spec.touch_geom is None else
+            (mjm.geom(spec.touch_geom).id, mjm.geom("leftpad_geom").id, mjm.geom("rightpad_geom").id),
+            pad_force=None if spec.touch_geom is None else wp.zeros((n, 2), dtype=float),
+        )  # fmt: skip
 
     # ------------------------------------------------------------------ device work
     def _seed_worlds(self, seed: int) -> None:
@@ -419,7 +424,10 @@ class MetaWorldEnv:
         )  # fmt: skip
         for _ in range(FRAME_SKIP):
             mjw.step(g.m, d)
-        mjw.kinematics(g.m, d)  # positions after the last substep, as Meta-World's mj_forward
+        if g.touch is None:
+            mjw.kinematics(g.m, d)  # positions after the last substep, as Meta-World's mj_forward
+        else:
+            mjw.forward(g.m, d)  # and the contacts and their forces, for the touch test
         wp.launch(
             K.observe,
             dim=g.n,
@@ -427,6 +435,15 @@ class MetaWorldEnv:
                     d.geom_xmat, d.site_xpos, d.site_xmat, self._v(self._cst, g), self._v(self._prev, g),
                     g.aux, self._v(self._obs, g), self._v(self._out["sim_blowup"], g)],
         )  # fmt: skip
+        if g.touch is not None:
+            g.pad_force.zero_()
+            wp.launch(
+                K.pad_contact_forces,
+                dim=d.naconmax,
+                inputs=[*g.touch, d.nacon, d.contact.geom, d.contact.worldid, d.contact.efc_address,
+                        d.efc.force, g.pad_force],
+            )  # fmt: skip
+            wp.launch(K.touching, dim=g.n, inputs=[g.pad_force, g.aux])
         wp.launch(
             g.reward_kernel,
             dim=g.n,

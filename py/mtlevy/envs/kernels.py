@@ -8,7 +8,17 @@ from __future__ import annotations
 
 import warp as wp
 
-from .types import ACTION_SCALE, AUX_JOINT, AUX_LPAD, AUX_RPAD, AUX_SITE0, AUX_TCP, CST_TARGET, FRAME_DIM
+from .types import (
+    ACTION_SCALE,
+    AUX_JOINT,
+    AUX_LPAD,
+    AUX_RPAD,
+    AUX_SITE0,
+    AUX_TCP,
+    AUX_TOUCH,
+    CST_TARGET,
+    FRAME_DIM,
+)
 
 POS_NONE, POS_BODY, POS_GEOM, POS_SITE = -1, 0, 1, 2
 # Meta-World's object quaternions: zeros, a body's xquat (w, x, y, z), scipy's (x, y, z, w) of a geom's,
@@ -262,6 +272,43 @@ def observe(
     _put_site(aux, i, 4, s.site4, site_xpos)
     if s.joint_qadr >= 0:
         aux[i, AUX_JOINT] = qpos[i, s.joint_qadr]
+
+
+@wp.kernel
+def pad_contact_forces(
+    obj_geom: int,
+    lpad_geom: int,
+    rpad_geom: int,
+    nacon: wp.array[int],
+    contact_geom: wp.array[wp.vec2i],
+    contact_worldid: wp.array[int],
+    contact_efc_address: wp.array2d[int],
+    efc_force: wp.array2d[float],
+    pad_force: wp.array2d[float],
+):
+    """Per world, the summed normal force of each pad's contacts with the object (Meta-World's
+    touching_object; `pad_force` (n, 2) zeroed before, one thread per contact slot)."""
+    c = wp.tid()
+    if c >= nacon[0]:
+        return
+    g = contact_geom[c]
+    pad = int(-1)  # noqa: UP018 (warp: a dynamic variable)
+    if g[0] == obj_geom or g[1] == obj_geom:
+        other = wp.where(g[0] == obj_geom, g[1], g[0])
+        if other == lpad_geom:
+            pad = 0
+        elif other == rpad_geom:
+            pad = 1
+    adr = contact_efc_address[c, 0]
+    if pad >= 0 and adr >= 0:
+        w = contact_worldid[c]
+        wp.atomic_add(pad_force, w, pad, efc_force[w, adr])
+
+
+@wp.kernel
+def touching(pad_force: wp.array2d[float], aux: wp.array2d[float]):
+    i = wp.tid()
+    aux[i, AUX_TOUCH] = wp.where(pad_force[i, 0] > 0.0 and pad_force[i, 1] > 0.0, 1.0, 0.0)
 
 
 def make_reward_kernel(fn):

@@ -43,7 +43,8 @@ AUX_LPAD = 3  # left pad body position (3)
 AUX_RPAD = 6  # right pad body position (3)
 AUX_SITE0 = 9  # up to 5 task-chosen site positions, 3 each
 AUX_JOINT = 24  # one task-chosen joint's qpos
-AUX_DIM = 25
+AUX_TOUCH = 25  # 1.0 while both finger pads press on the task's `touch_geom`, else 0.0
+AUX_DIM = 26
 
 # Layout of the per-env episode constants (drawn from the variation table on reset).
 CST_TARGET = 0  # goal position (3)
@@ -137,3 +138,6 @@ class TaskSpec:
     moved_body_pos: Callable[[Any], Any] | None = None
     # Meta-World's redraw condition of the variation vector (beyond min_separation): redraw while true
     redraw: Callable[[Any], bool] | None = None
+    # a geom whose contact with both finger pads the reward reads (aux[AUX_TOUCH]): Meta-World's
+    # touching_object, a positive normal force on each pad after the step's closing mj_forward
+    touch_geom: str | None = None

@@ -1,0 +1,103 @@
+"""stick-push-v3: grasp a stick and push a thermos with it to a goal.
+
+Success needs the stick held: both finger pads pressing on it (Meta-World's touching_main_object,
+`TaskSpec.touch_geom`), the gripper not shut and the stick lifted, with the thermos near the goal.
+
+Residual (measured 2026-12-18 against the mt50 fixture, Meta-World 3.1.1 on mujoco 3.3.0): the pads
+close on the stick otherwise under mujoco 4.0.1. On the golden expert trajectory the gripper's
+opening while it holds the stick is up to 0.07 wider than Meta-World's (0.425 against 0.356 at step
+40), replayed in C MuJoCo 4.0.1 and in the port alike (the same 0.0727 largest error), beyond MT10's
+0.05 (test_mt50.py's GOLDEN_RESIDUALS). See `place_stick_and_thermos` for the thermos's reset.
+"""
+
+import numpy as np
+import warp as wp
+
+from ..types import (
+    AUX_LPAD,
+    AUX_RPAD,
+    AUX_TCP,
+    AUX_TOUCH,
+    CST_EXTRA,
+    CST_INIT_TCP,
+    CST_OBJ_INIT,
+    CST_TARGET,
+    TaskSpec,
+)
+from ..wpmath import DENSITY_HIGH, gripper_caging_reward, row3, tol_long_tail
+
+TARGET_RADIUS = 0.12
+STICK_Z = 0.02  # the stick's start height (init_config's stick_init_pos)
+
+
+def place_stick_and_thermos(ctx, vec, thermos_qpos) -> tuple[np.ndarray, np.ndarray]:
+    """Meta-World's _set_stick_xyz then _set_obj_xyz (the thermos's two slide joints); the stick's
+    start and the thermos's position after that.
+
+    Meta-World's slice qvel[16:18] zeroes only the y slide's velocity (qvel[15:17] are the slides'),
+    which under its mujoco 3.3.0 is zero anyway: the arm's swing in from its initial pose during the
+    hand reset passes the thermos by. Under mujoco 4 the swing takes another path (the weld's
+    reference acceleration differs from the second substep on) and the hand strikes the thermos at
+    (0.2, 0.6), leaving it at 0.61 m/s along x, which would carry it 0.2 m to its joint limit, onto
+    stick-push's goal, in every episode. Both slides' velocities are zeroed here, so every episode
+    starts with the thermos at rest, as in Meta-World."""
+    stick_init = np.array([vec[0], vec[1], STICK_Z])
+    ctx.set_obj_xyz(stick_init)
+    ctx.data.qpos[16:18] = thermos_qpos
+    ctx.data.qvel[15:17] = 0.0
+    ctx.forward()
+    return stick_init, ctx.body_xpos("object")
+
+
+def prepare(ctx, vec):
+    target = np.array([vec[3], vec[4], ctx.site_xpos("insertion")[2]])  # read before anything moves
+    stick_init, thermos_init = place_stick_and_thermos(ctx, vec, (0.0, 0.0))
+    return {"target": target, "obj_init": stick_init, "extra": thermos_init}
+
+
+@wp.func
+def reward(
+    i: int, obs: wp.array2d[float], act: wp.array2d[float], aux: wp.array2d[float], cst: wp.array2d[float]
+) -> wp.vec4:
+    tcp = row3(aux, i, AUX_TCP)
+    stick = row3(obs, i, 4) + wp.vec3(0.015, 0.0, 0.0)
+    thermos = row3(obs, i, 11)
+    target = row3(cst, i, CST_TARGET)
+    stick_init = row3(cst, i, CST_OBJ_INIT)
+    tcp_to_stick = wp.length(stick - tcp)
+    stick_in_place = tol_long_tail(
+        wp.length(stick - target), 0.0, TARGET_RADIUS, wp.length(stick_init - target) - TARGET_RADIUS
+    )
+    thermos_to_target = wp.length(thermos - target)
+    thermos_margin = wp.length(row3(cst, i, CST_EXTRA) - target) - TARGET_RADIUS
+    thermos_in_place = tol_long_tail(thermos_to_target, 0.0, TARGET_RADIUS, thermos_margin)
+    # Meta-World's stick-push caging: margins from the stick's start
+    r = gripper_caging_reward(
+        act[i, 3], stick, stick_init, tcp, row3(cst, i, CST_INIT_TCP), aux[i, AUX_LPAD + 1],
+        aux[i, AUX_RPAD + 1], 0.04, 0.05, 0.01, 0.01, 1.0, DENSITY_HIGH,
+    )  # fmt: skip
+    if tcp_to_stick < 0.02 and obs[i, 3] > 0.0 and stick[2] - 0.01 > stick_init[2]:
+        r = 2.0 + 5.0 * stick_in_place + 3.0 * thermos_in_place
+        if thermos_to_target <= TARGET_RADIUS:
+            r = 10.0
+    grasped = aux[i, AUX_TOUCH] > 0.5 and obs[i, 3] > 0.0 and obs[i, 6] - 0.01 > stick_init[2]
+    success = grasped and thermos_to_target <= TARGET_RADIUS
+    return wp.vec4(r, wp.where(success, 1.0, 0.0), tcp_to_stick, thermos_to_target)
+
+
+SPEC = TaskSpec(
+    name="stick-push",
+    xml="sawyer_stick_obj.xml",
+    hand_init=(0.0, 0.6, 0.2),
+    reset_low=(-0.08, 0.58, 0.0, 0.399, 0.55, 0.1319),
+    reset_high=(-0.03, 0.62, 0.001, 0.401, 0.6, 0.1321),
+    goal_low=(0.399, 0.55, 0.1319),
+    goal_high=(0.401, 0.6, 0.1321),
+    obs_pos=("body", "stick", (0.0, 0.0, 0.0)),
+    obs_quat=("body_mat", "stick"),
+    obs_pos2=("site", "insertion", (0.0, 0.09, 0.0)),
+    prepare=prepare,
+    reward=reward,
+    min_separation=0.1,
+    touch_geom="objGeom",
+)
