@@ -6,6 +6,10 @@ random variation). The first steps push it out, and mujoco 4.0.1 pushes it other
 one step the cube's x is -0.0421 in C MuJoCo 4.0.1 and in the port alike (to 1e-8) against -0.0394 in
 Meta-World, 1.3e-2 in the observation within the first ten steps, 4e-3 later (test_mt50.py's
 GOLDEN_RESIDUALS). The expert trajectory, from a cube clear of the wall, is within MT10's tolerances.
+The scripted expert on the 50 variations of seed 0 (horizon 150) succeeds in 0.90 of them against
+Meta-World's 0.94 (b = 2: variations 24, 44; c = 4: 10, 20, 21, 48), one episode beyond MT10's 5
+discordant; Meta-World itself under mujoco 4.0.1 differs from its 3.3.0 run on a superset of those
+(0.86; b = 2: 24, 44; c = 6: 3, 10, 20, 21, 35, 48).
 """
 
 import numpy as np

@@ -11,7 +11,10 @@ substep's contacts 1e-7 m from mujoco 3.3.0's, and the tumble amplifies that: on
 variation the nut's quaternion at reset is (-0.929, 0, 0, 0.369) against Meta-World's
 (-0.826, 0, 0, 0.564), 0.195 in the observation (raw C MuJoCo 4.0.1 reproduces the port's value, so
 it is the engine version, not MuJoCo Warp). The golden trajectories therefore fail at reset
-(test_mt50.py's GOLDEN_RESIDUALS); the scripted expert is compared episode by episode as for every task.
+(test_mt50.py's GOLDEN_RESIDUALS). The scripted expert on the 50 variations of seed 0 (horizon 150)
+succeeds in 0.66 of them against Meta-World's 0.70 (b = 2: variations 28, 41; c = 4: 19, 34, 35, 36),
+one episode beyond MT10's 5 discordant; Meta-World itself under mujoco 4.0.1 differs from its 3.3.0
+run alike (0.66; b = 1: 41; c = 3: 0, 34, 36).
 """
 
 import numpy as np

@@ -1,6 +1,10 @@
 """stick-pull-v3: grasp a stick, hook it into a thermos's handle and pull the thermos to a goal.
 
 The scene, the reset and the stick's grasp are stick-push's (see stick_push.py, its residual too).
+The scripted expert on the 50 variations of seed 0 (horizon 150, measured 2026-12-18) succeeds in 0.86
+of them against Meta-World's 0.88 (b = 3: variations 11, 31, 39; c = 4: 2, 16, 38, 45), two episodes
+beyond MT10's 5 discordant. Meta-World itself under mujoco 4.0.1 gets 0.36, its thermos struck and
+sliding from the hand reset on (the velocity the port zeroes, see stick_push.py).
 """
 
 import numpy as np
