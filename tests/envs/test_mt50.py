@@ -161,3 +161,48 @@ def test_expert_success_matches_metaworld_mt50(name, mt50_ref, expert_pick, port
     )
     assert abs(b - c) <= MAX_NET, report
     assert b + c <= MAX_DISCORDANT, report
+
+
+@pytest.mark.skipif("stick-push" not in PORTED, reason="needs the stick-push port and fixture")
+def test_touch_flag_is_metaworlds_touching_object():
+    """stick-push's touch flag (TaskSpec.touch_geom, read by its success) against Meta-World's
+    touching_object evaluated by C MuJoCo on the port's own states along scripted-expert episodes:
+    both pads' summed contact normal force on the stick positive."""
+    import mujoco
+
+    from mtlevy.envs import MT50
+    from mtlevy.envs.expert import expert_policy
+    from mtlevy.envs.scene import load_model
+    from mtlevy.envs.types import AUX_TOUCH
+
+    name, n = "stick-push", 4
+    env = MT50(envs_per_task={name: n}, device="cpu", seed=0,
+               variation_vectors={name: _fixture(name)["rand_vecs_seed0"]})  # fmt: skip
+    g = env._groups[0]
+    mjm = load_model(TASKS[name])
+    mjd = mujoco.MjData(mjm)
+    obj, pads = mjm.geom("objGeom").id, (mjm.geom("leftpad_geom").id, mjm.geom("rightpad_geom").id)
+    pols = [expert_policy(name) for _ in range(n)]
+    obs = np.asarray(env.reset(variation=np.arange(n)))
+    got, want = [], []
+    for _ in range(60):
+        act = np.stack([p.get_action(obs[i].astype(np.float64)) for i, p in enumerate(pols)])
+        obs = np.asarray(env.step(act.astype(np.float32))[0])
+        state = {
+            f: getattr(g.d, f).numpy()
+            for f in ("qpos", "qvel", "qacc_warmstart", "mocap_pos", "mocap_quat", "ctrl")
+        }
+        got.append(g.aux.numpy()[:, AUX_TOUCH] > 0.5)
+        for w in range(n):
+            for f, v in state.items():
+                getattr(mjd, f)[:] = v[w]
+            mujoco.mj_forward(mjm, mjd)
+            force = [0.0, 0.0]
+            for c in mjd.contact[: mjd.ncon]:
+                for k, pad in enumerate(pads):
+                    if {int(c.geom1), int(c.geom2)} == {obj, pad} and c.efc_address >= 0:
+                        force[k] += mjd.efc_force[c.efc_address]
+            want.append(force[0] > 0.0 and force[1] > 0.0)
+    got, want = np.concatenate(got), np.array(want)
+    assert want.sum() >= 20 and (~want).sum() >= 20, "the episodes should both hold and not hold the stick"
+    assert (got != want).sum() <= 2, f"touch flag differs on {(got != want).sum()} of {got.size} states"
