@@ -47,6 +47,17 @@ EXPERT_TASKS_CI, EXPERT_VARIATIONS_CI = 10, 5
 # paired outcomes (test_expert.py explains b and c): MT10's thresholds on 50 variations; on CI's 5 a
 # task may end at most one episode differently
 MAX_NET, MAX_DISCORDANT = (3, 5) if EXPERT_ALL else (1, 1)
+# Golden trajectories beyond MT10's tolerances because mujoco 4 (the engine of the C reset and of MuJoCo
+# Warp) resolves one contact otherwise than Meta-World's mujoco 3.3.0: C MuJoCo 4.0.1 replaying the
+# same actions errs as the port does. The task modules' docstrings give the cause and the measurements;
+# strict, so a trajectory that comes within the tolerances fails here until it is taken off.
+GOLDEN_RESIDUALS = {
+    ("disassemble", "random"): "the nut's spin off the peg during the hand reset (reset obs 2.1e-3)",
+    ("disassemble", "expert"): "the nut's spin off the peg during the hand reset (reset obs 0.195)",
+    ("bin-picking", "random"): "the cube pushed out of the bin's wall (early obs 1.3e-2)",
+    ("stick-push", "expert"): "the pads' grip on the stick (late obs 0.073)",
+    ("stick-pull", "expert"): "the pads' grip on the stick (late obs 0.067)",
+}
 
 
 def _fixture(name: str, folder: Path = MT50_FIXTURES) -> dict[str, np.ndarray]:
@@ -142,7 +153,10 @@ def port_golden_mt50(mt50_ref):
 
 
 @pytest.mark.parametrize("name", REPLAYED)
-def test_golden_trajectory_mt50(name, golden_kind, mt50_ref, port_golden_mt50, golden_close):
+def test_golden_trajectory_mt50(name, golden_kind, mt50_ref, port_golden_mt50, golden_close, request):
+    residual = GOLDEN_RESIDUALS.get((name, golden_kind))
+    if residual is not None:
+        request.applymarker(pytest.mark.xfail(reason=f"mujoco 4 vs 3.3.0: {residual}", strict=True))
     ref = mt50_ref[name]
     key = f"{name}__{golden_kind}"
     golden_close(
@@ -202,3 +216,48 @@ def test_expert_success_matches_metaworld_mt50(name, mt50_ref, port_expert_mt50)
     )
     assert abs(b - c) <= MAX_NET, report
     assert b + c <= MAX_DISCORDANT, report
+
+
+@pytest.mark.skipif("stick-push" not in PORTED, reason="needs the stick-push port and fixture")
+def test_touch_flag_is_metaworlds_touching_object():
+    """stick-push's touch flag (TaskSpec.touch_geom, read by its success) against Meta-World's
+    touching_object evaluated by C MuJoCo on the port's own states along scripted-expert episodes:
+    both pads' summed contact normal force on the stick positive."""
+    import mujoco
+
+    from mtlevy.envs import MT50
+    from mtlevy.envs.expert import expert_policy
+    from mtlevy.envs.scene import load_model
+    from mtlevy.envs.types import AUX_TOUCH
+
+    name, n = "stick-push", 4
+    env = MT50(envs_per_task={name: n}, device="cpu", seed=0,
+               variation_vectors={name: _fixture(name)["rand_vecs_seed0"]})  # fmt: skip
+    g = env._groups[0]
+    mjm = load_model(TASKS[name])
+    mjd = mujoco.MjData(mjm)
+    obj, pads = mjm.geom("objGeom").id, (mjm.geom("leftpad_geom").id, mjm.geom("rightpad_geom").id)
+    pols = [expert_policy(name) for _ in range(n)]
+    obs = np.asarray(env.reset(variation=np.arange(n)))
+    got, want = [], []
+    for _ in range(60):
+        act = np.stack([p.get_action(obs[i].astype(np.float64)) for i, p in enumerate(pols)])
+        obs = np.asarray(env.step(act.astype(np.float32))[0])
+        state = {
+            f: getattr(g.d, f).numpy()
+            for f in ("qpos", "qvel", "qacc_warmstart", "mocap_pos", "mocap_quat", "ctrl")
+        }
+        got.append(g.aux.numpy()[:, AUX_TOUCH] > 0.5)
+        for w in range(n):
+            for f, v in state.items():
+                getattr(mjd, f)[:] = v[w]
+            mujoco.mj_forward(mjm, mjd)
+            force = [0.0, 0.0]
+            for c in mjd.contact[: mjd.ncon]:
+                for k, pad in enumerate(pads):
+                    if {int(c.geom1), int(c.geom2)} == {obj, pad} and c.efc_address >= 0:
+                        force[k] += mjd.efc_force[c.efc_address]
+            want.append(force[0] > 0.0 and force[1] > 0.0)
+    got, want = np.concatenate(got), np.array(want)
+    assert want.sum() >= 20 and (~want).sum() >= 20, "the episodes should both hold and not hold the stick"
+    assert (got != want).sum() <= 2, f"touch flag differs on {(got != want).sum()} of {got.size} states"

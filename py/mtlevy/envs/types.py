@@ -44,7 +44,8 @@ AUX_LPAD = 3  # left pad body position (3)
 AUX_RPAD = 6  # right pad body position (3)
 AUX_SITE0 = 9  # up to 5 task-chosen site positions, 3 each
 AUX_JOINT = 24  # one task-chosen joint's qpos
-AUX_DIM = 25
+AUX_TOUCH = 25  # 1.0 while both finger pads press on the task's `touch_geom`, else 0.0
+AUX_DIM = 26
 
 # Layout of the per-env episode constants (drawn from the variation table on reset).
 CST_TARGET = 0  # goal position (3)
@@ -142,3 +143,6 @@ class TaskSpec:
     # contacts C MuJoCo finds at exactly zero distance, in the gap and so never active, and float32
     # MuJoCo Warp at -1e-8, active (a plate on its slide joints, flush with the table)
     inert_contacts: tuple[tuple[str, str], ...] = field(default_factory=tuple)
+    # a geom whose contact with both finger pads the reward reads (aux[AUX_TOUCH]): Meta-World's
+    # touching_object, a positive normal force on each pad after the step's closing mj_forward
+    touch_geom: str | None = None

@@ -76,6 +76,9 @@ def clamp01(x: float) -> float:
     return wp.min(wp.max(x, 0.0), 1.0)
 
 
+DENSITY_LOW, DENSITY_MEDIUM, DENSITY_HIGH = 0, 1, 2  # _gripper_caging_reward's density flags
+
+
 @wp.func
 def gripper_caging_reward(
     grip: float,
@@ -87,17 +90,18 @@ def gripper_caging_reward(
     rpad_y: float,
     obj_radius: float,
     pad_success_thresh: float,
+    object_reach_radius: float,
     xz_thresh: float,
-    desired_effort: float,
-    high_density: bool,
+    desired_gripper_effort: float,
+    density: int,
 ) -> float:
-    """SawyerXYZEnv._gripper_caging_reward (medium_density off).
+    """SawyerXYZEnv._gripper_caging_reward (density: DENSITY_LOW, _MEDIUM or _HIGH).
 
     The y part rewards each finger pad sitting between the object's radius and the success
     threshold from the object, with a margin that grows as the object leaves its start; the
-    xz part rewards the tool centre point over the object; closing the gripper (effort up to
-    `desired_effort`) only counts once the object is caged. `high_density` averages that
-    with the caging term alone.
+    xz part rewards the tool centre point over the object; closing the gripper only counts
+    once the object is caged. High density averages that with the caging alone, medium density
+    with reaching the object.
     """
     l_to_obj = wp.abs(lpad_y - obj[1])
     r_to_obj = wp.abs(rpad_y - obj[1])
@@ -111,12 +115,16 @@ def gripper_caging_reward(
     xz_dist = wp.length(wp.vec2(tcp[0] - obj[0], tcp[2] - obj[2]))
     cage_xz = tol_long_tail(xz_dist, 0.0, xz_thresh, xz_margin)
 
-    closed = wp.min(wp.max(grip, 0.0), desired_effort) / desired_effort
+    closed = wp.min(wp.max(grip, 0.0), desired_gripper_effort) / desired_gripper_effort
     caging = hamacher(cage_y, cage_xz)
     gripping = wp.where(caging > 0.97, closed, 0.0)
     both = hamacher(caging, gripping)
-    if high_density:
-        return (both + caging) / 2.0
+    if density == DENSITY_HIGH:
+        both = (both + caging) / 2.0
+    elif density == DENSITY_MEDIUM:
+        reach_margin = wp.abs(wp.length(obj_init - init_tcp) - object_reach_radius)
+        reach = tol_long_tail(wp.length(obj - tcp), 0.0, object_reach_radius, reach_margin)
+        both = (both + reach) / 2.0
     return both
 
 
@@ -133,51 +141,18 @@ def caging_reward_high_density(
     pad_success_thresh: float,
     xz_thresh: float,
 ) -> float:
-    """gripper_caging_reward with high_density and full effort (push, peg-insert-side)."""
+    """gripper_caging_reward with high density and full effort (push, peg-insert-side)."""
     return gripper_caging_reward(
-        grip, obj, obj_init, tcp, init_tcp, lpad_y, rpad_y, obj_radius, pad_success_thresh, xz_thresh,
-        1.0, True,
+        grip, obj, obj_init, tcp, init_tcp, lpad_y, rpad_y, obj_radius, pad_success_thresh, 0.0, xz_thresh,
+        1.0, DENSITY_HIGH,
     )  # fmt: skip
 
 
-@wp.func
-def caging_reward_medium_density(
-    grip: float,
-    obj: wp.vec3,
-    obj_init: wp.vec3,
-    tcp: wp.vec3,
-    init_tcp: wp.vec3,
-    lpad_y: float,
-    rpad_y: float,
-    obj_radius: float,
-    pad_success_thresh: float,
-    reach_radius: float,
-    xz_thresh: float,
-    desired_effort: float,
-) -> float:
-    """SawyerXYZEnv._gripper_caging_reward with medium_density=True (the coffee mugs).
+def as_float32(v: tuple[float, ...]) -> tuple[float, ...]:
+    """Round to float32 and back, for constants Meta-World keeps in float32 arrays."""
+    import numpy as np
 
-    The caging and gripping terms of the high-density form, the gripper's effort counted up to
-    `desired_effort`, averaged with a reach term: the tool centre point within `reach_radius` of
-    the object, its margin the start distance less that radius.
-    """
-    l_margin = wp.abs(wp.abs(lpad_y - obj_init[1]) - pad_success_thresh)
-    r_margin = wp.abs(wp.abs(rpad_y - obj_init[1]) - pad_success_thresh)
-    cage_l = tol_long_tail(wp.abs(lpad_y - obj[1]), obj_radius, pad_success_thresh, l_margin)
-    cage_r = tol_long_tail(wp.abs(rpad_y - obj[1]), obj_radius, pad_success_thresh, r_margin)
-    cage_y = hamacher(cage_l, cage_r)
-
-    xz_margin = wp.length(wp.vec2(obj_init[0] - init_tcp[0], obj_init[2] - init_tcp[2])) - xz_thresh
-    xz_dist = wp.length(wp.vec2(tcp[0] - obj[0], tcp[2] - obj[2]))
-    cage_xz = tol_long_tail(xz_dist, 0.0, xz_thresh, xz_margin)
-
-    closed = wp.min(wp.max(grip, 0.0), desired_effort) / desired_effort
-    caging = hamacher(cage_y, cage_xz)
-    gripping = wp.where(caging > 0.97, closed, 0.0)
-    both = hamacher(caging, gripping)
-    reach_margin = wp.abs(wp.length(obj_init - init_tcp) - reach_radius)
-    reach = tol_long_tail(wp.length(obj - tcp), 0.0, reach_radius, reach_margin)
-    return (both + reach) / 2.0
+    return tuple(float(x) for x in np.asarray(v, dtype=np.float32))
 
 
 @wp.func
@@ -218,10 +193,3 @@ def caging_reward_pads(
     caging = hamacher(y_caging, tol_long_tail(xz_dist, 0.0, xz_thresh, xz_margin))
     gripping = wp.where(caging > 0.95, y_gripping, 0.0)
     return (caging + gripping) / 2.0
-
-
-def as_float32(v: tuple[float, ...]) -> tuple[float, ...]:
-    """Round to float32 and back, for constants Meta-World keeps in float32 arrays."""
-    import numpy as np
-
-    return tuple(float(x) for x in np.asarray(v, dtype=np.float32))

@@ -4,7 +4,7 @@ import numpy as np
 import warp as wp
 
 from ..types import AUX_LPAD, AUX_RPAD, AUX_TCP, CST_EXTRA, CST_INIT_TCP, CST_OBJ_INIT, CST_TARGET, TaskSpec
-from ..wpmath import as_float32, gripper_caging_reward, hamacher, row3, tol_long_tail
+from ..wpmath import DENSITY_HIGH, as_float32, gripper_caging_reward, hamacher, row3, tol_long_tail
 
 TARGET_RADIUS = 0.08
 _SCALE = np.array([1.0, 1.0, 2.0])  # Meta-World weighs the height error twice
@@ -35,7 +35,7 @@ def reward(
     tcp_to_obj = wp.length(obj - tcp)
     grasped = gripper_caging_reward(
         act[i, 3], obj, obj_init, tcp, row3(cst, i, CST_INIT_TCP),
-        aux[i, AUX_LPAD + 1], aux[i, AUX_RPAD + 1], 0.025, 0.06, 0.005, 1.0, True,
+        aux[i, AUX_LPAD + 1], aux[i, AUX_RPAD + 1], 0.025, 0.06, 0.0, 0.005, 1.0, DENSITY_HIGH,
     )  # fmt: skip
     lifted = tcp_to_obj < 0.035 and obs[i, 3] > 0.0 and obj[2] - 0.01 > obj_init[2]
     if lifted:

@@ -23,7 +23,7 @@ import numpy as np
 import warp as wp
 
 from ..types import AUX_LPAD, AUX_RPAD, AUX_TCP, CST_EXTRA, CST_INIT_TCP, CST_OBJ_INIT, CST_TARGET, TaskSpec
-from ..wpmath import caging_reward_medium_density, hamacher, row3, tol_long_tail
+from ..wpmath import DENSITY_MEDIUM, gripper_caging_reward, hamacher, row3, tol_long_tail
 from .coffee_button import set_mug_xyz
 
 MACHINE_OFFSET = np.array([0.0, 0.22, 0.0])  # the machine from the mug under its spout
@@ -49,9 +49,9 @@ def mug_reward(
     target_to_obj = wp.length(wp.vec3(2.0 * e[0], 2.0 * e[1], e[2]))
     in_place = tol_long_tail(target_to_obj, 0.0, 0.05, cst[i, CST_EXTRA])
     tcp_to_obj = wp.length(obj - tcp)
-    grasped = caging_reward_medium_density(
+    grasped = gripper_caging_reward(
         act[i, 3], obj, row3(cst, i, CST_OBJ_INIT), tcp, row3(cst, i, CST_INIT_TCP),
-        aux[i, AUX_LPAD + 1], aux[i, AUX_RPAD + 1], 0.02, 0.05, 0.04, 0.05, 0.7,
+        aux[i, AUX_LPAD + 1], aux[i, AUX_RPAD + 1], 0.02, 0.05, 0.04, 0.05, 0.7, DENSITY_MEDIUM,
     )  # fmt: skip
     r = hamacher(grasped, in_place)
     if tcp_to_obj < 0.04 and obs[i, 3] > 0.0:

@@ -19,7 +19,7 @@ import numpy as np
 import warp as wp
 
 from ..types import AUX_LPAD, AUX_RPAD, AUX_TCP, CST_EXTRA, CST_INIT_TCP, CST_OBJ_INIT, CST_TARGET, TaskSpec
-from ..wpmath import as_float32, gripper_caging_reward, hamacher, row3, tol_long_tail
+from ..wpmath import DENSITY_HIGH, as_float32, gripper_caging_reward, hamacher, row3, tol_long_tail
 
 TARGET_RADIUS = 0.05
 _OBJ_Z = 0.05  # the block's start height (Meta-World's init_config)
@@ -41,7 +41,7 @@ def reward(
     in_place = tol_long_tail(obj_to_target, 0.0, TARGET_RADIUS, cst[i, CST_EXTRA])
     grasped = gripper_caging_reward(
         act[i, 3], obj, row3(cst, i, CST_OBJ_INIT), tcp, row3(cst, i, CST_INIT_TCP),
-        aux[i, AUX_LPAD + 1], aux[i, AUX_RPAD + 1], 0.015, 0.05, 0.005, 1.0, True,
+        aux[i, AUX_LPAD + 1], aux[i, AUX_RPAD + 1], 0.015, 0.05, 0.0, 0.005, 1.0, DENSITY_HIGH,
     )  # fmt: skip
     r = hamacher(grasped, in_place)
     tcp_to_obj = wp.length(obj - tcp)

@@ -21,7 +21,7 @@ import numpy as np
 import warp as wp
 
 from ..types import AUX_LPAD, AUX_RPAD, AUX_TCP, CST_EXTRA, CST_INIT_TCP, CST_OBJ_INIT, CST_TARGET, TaskSpec
-from ..wpmath import gripper_caging_reward, row3, tol_long_tail
+from ..wpmath import DENSITY_HIGH, gripper_caging_reward, row3, tol_long_tail
 
 _PLUG_IN_BOX = np.array([0.044, 0.0, 0.131])  # the plugged-in plug's position relative to the box
 _PULL = np.array([0.15, 0.0, 0.0])  # the goal: the plug pulled out this far
@@ -51,7 +51,7 @@ def reward(
     obj_to_target = wp.length(obj - row3(cst, i, CST_TARGET))
     grasped = gripper_caging_reward(
         act[i, 3], obj, obj_init, tcp, row3(cst, i, CST_INIT_TCP),
-        aux[i, AUX_LPAD + 1], aux[i, AUX_RPAD + 1], 0.025, 0.05, 0.005, 0.8, True,
+        aux[i, AUX_LPAD + 1], aux[i, AUX_RPAD + 1], 0.025, 0.05, 0.0, 0.005, 0.8, DENSITY_HIGH,
     )  # fmt: skip
     in_place = tol_long_tail(obj_to_target, 0.0, 0.05, cst[i, CST_EXTRA])
     # the gripper open and the plug on its way out

@@ -4,7 +4,7 @@ import numpy as np
 import warp as wp
 
 from ..types import AUX_LPAD, AUX_RPAD, AUX_TCP, CST_EXTRA, CST_INIT_TCP, CST_OBJ_INIT, CST_TARGET, TaskSpec
-from ..wpmath import gripper_caging_reward, hamacher, row3, tol_long_tail
+from ..wpmath import DENSITY_HIGH, gripper_caging_reward, hamacher, row3, tol_long_tail
 
 TARGET_RADIUS = 0.02
 
@@ -35,7 +35,7 @@ def reward(
         above_floor = tol_long_tail(wp.max(floor - tcp[2], 0.0), 0.0, 0.01, 0.02)
     grasped = gripper_caging_reward(
         act[i, 3], obj, obj_init, tcp, row3(cst, i, CST_INIT_TCP),
-        aux[i, AUX_LPAD + 1], aux[i, AUX_RPAD + 1], 0.015, 0.02, 0.03, 0.1, True,
+        aux[i, AUX_LPAD + 1], aux[i, AUX_RPAD + 1], 0.015, 0.02, 0.0, 0.03, 0.1, DENSITY_HIGH,
     )  # fmt: skip
     in_place = tol_long_tail(obj_to_target, 0.0, 0.02, cst[i, CST_EXTRA])
     r = hamacher(grasped, in_place)

@@ -4,7 +4,7 @@ import numpy as np
 import warp as wp
 
 from ..types import AUX_LPAD, AUX_RPAD, AUX_TCP, CST_EXTRA, CST_INIT_TCP, CST_OBJ_INIT, CST_TARGET, TaskSpec
-from ..wpmath import gripper_caging_reward, hamacher, row3, tol_long_tail
+from ..wpmath import DENSITY_LOW, gripper_caging_reward, hamacher, row3, tol_long_tail
 
 TARGET_RADIUS = 0.05
 _SCALE = np.array([1.0, 1.0, 3.0])  # the height error weighed 3x on the way over the wall
@@ -36,7 +36,7 @@ def reward(
     in_place_target = tol_long_tail(obj_to_target, 0.0, TARGET_RADIUS, cst[i, CST_EXTRA + 1])
     grasped = gripper_caging_reward(
         act[i, 3], obj, obj_init, tcp, row3(cst, i, CST_INIT_TCP),
-        aux[i, AUX_LPAD + 1], aux[i, AUX_RPAD + 1], 0.015, 0.05, 0.005, 1.0, False,
+        aux[i, AUX_LPAD + 1], aux[i, AUX_RPAD + 1], 0.015, 0.05, 0.0, 0.005, 1.0, DENSITY_LOW,
     )  # fmt: skip
     both = hamacher(grasped, in_place_mid)
     r = both

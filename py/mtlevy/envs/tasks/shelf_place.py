@@ -20,7 +20,7 @@ import numpy as np
 import warp as wp
 
 from ..types import AUX_LPAD, AUX_RPAD, AUX_TCP, CST_EXTRA, CST_INIT_TCP, CST_OBJ_INIT, CST_TARGET, TaskSpec
-from ..wpmath import as_float32, gripper_caging_reward, hamacher, row3, tol_long_tail
+from ..wpmath import DENSITY_LOW, as_float32, gripper_caging_reward, hamacher, row3, tol_long_tail
 
 TARGET_RADIUS = 0.05
 _SHELF_DROP = np.array([0.0, 0.0, 0.3])  # the shelf's base sits this far below the goal
@@ -48,7 +48,7 @@ def reward(
     in_place = tol_long_tail(obj_to_target, 0.0, TARGET_RADIUS, cst[i, CST_EXTRA])
     grasped = gripper_caging_reward(
         act[i, 3], obj, obj_init, tcp, row3(cst, i, CST_INIT_TCP),
-        aux[i, AUX_LPAD + 1], aux[i, AUX_RPAD + 1], 0.02, 0.05, 0.01, 1.0, False,
+        aux[i, AUX_LPAD + 1], aux[i, AUX_RPAD + 1], 0.02, 0.05, 0.0, 0.01, 1.0, DENSITY_LOW,
     )  # fmt: skip
     r = hamacher(grasped, in_place)
     # below the shelf's board and in front of it, in_place loses what the board would block
