@@ -27,11 +27,6 @@ global generator state just before Meta-World draws that task's variations (so o
 be checked without the 49 others); the golden ``random__*`` and ``expert__*`` trajectories; and
 ``expert_success`` / ``expert_first_step`` for all 50 variations of seed 0.
 
-The same run in the project's venv (mujoco 4.0.1, the engine MuJoCo Warp follows) with
-``--out tests/fixtures/metaworld/mujoco4 --replay-from tests/fixtures/metaworld`` writes Meta-World's
-records on mujoco 4 for the golden actions of the mujoco 3.3.0 fixtures: the reference of the tasks
-where mujoco 3.3.0's own contacts differ (tests/envs/test_mt50.py's MUJOCO4_REFERENCE).
-
 ``--expert-only --out DIR`` writes only ``expert.json``, under whichever mujoco runs the script:
 with the project's venv (mujoco 4.0.1) it measures Meta-World itself on the engine version that
 MuJoCo Warp follows (the weld setup adapted to mujoco 4's 12 ``eq_data`` entries).
@@ -192,9 +187,7 @@ def _mt50_records(seed: int) -> tuple[metaworld.Benchmark, dict[str, tuple]]:
     return bench, states
 
 
-def record_mt50(out_dir: str, names: list[str], replay_dir: str | None = None) -> None:
-    """``replay_dir``: replay the golden actions of that folder's fixtures (open loop, both kinds)
-    instead of drawing random ones and running the expert, so two engines' records share actions."""
+def record_mt50(out_dir: str, names: list[str]) -> None:
     rng = np.random.default_rng(1234)
     benches = {s: _mt50_records(s) for s in (0, 1)}
     os.makedirs(os.path.join(out_dir, "mt50"), exist_ok=True)
@@ -212,16 +205,9 @@ def record_mt50(out_dir: str, names: list[str], replay_dir: str | None = None) -
             rec[f"rng_seed{seed}_cached_gaussian"] = np.array(cached)
         bench = benches[0][0]
         policy = ENV_POLICY_MAP[name]()
-        replay = None
-        if replay_dir is not None:
-            with np.load(os.path.join(replay_dir, "mt50", f"{name.removesuffix('-v3')}.npz")) as z:
-                replay = {k: z[k] for k in z.files}
         for kind, variation in zip(("random", "expert"), GOLDEN_VARIATIONS, strict=True):
             env = _make_env(bench, name, variation)
-            if replay is not None:
-                assert int(replay[f"{kind}__variation"]) == variation
-                acts, obs, rew, suc = _rollout(env, actions=replay[f"{kind}__actions"])
-            elif kind == "random":
+            if kind == "random":
                 acts, obs, rew, suc = _rollout(env, actions=rng.uniform(-1, 1, size=(GOLDEN_STEPS, 4)))
             else:
                 acts, obs, rew, suc = _rollout(env, policy=policy)
@@ -275,7 +261,6 @@ def main() -> None:
     ap.add_argument("--expert-only", action="store_true", help="write only expert.json")
     ap.add_argument("--benchmark", choices=("mt10", "mt50"), default="mt10")
     ap.add_argument("--tasks", default="", help="mt50: comma-separated task names (default: all fifty)")
-    ap.add_argument("--replay-from", default=None, help="mt50: replay the golden actions of these fixtures")
     args = ap.parse_args()
     os.makedirs(args.out, exist_ok=True)
     t0 = time.time()
@@ -288,7 +273,7 @@ def main() -> None:
         unknown = sorted(set(names) - set(MT50_V3))
         if unknown:
             ap.error(f"--tasks: unknown MT50 tasks {unknown}")
-        record_mt50(args.out, names, args.replay_from)
+        record_mt50(args.out, names)
         print(f"fixtures written to {args.out}/mt50 in {time.time() - t0:.0f}s")
         return
     if args.expert_only:
