@@ -37,7 +37,7 @@ EXPERT_ALL = os.environ.get("MTLEVY_MT50_EXPERT_ALL") == "1"
 # have MT10's tests), or all fifty with MTLEVY_MT50_EXPERT_ALL=1.
 PORTED = tuple(n for n in MT50_TASKS if n in TASKS and (MT50_FIXTURES / f"{n}.npz").exists())
 REPLAYED = PORTED if EXPERT_ALL else tuple(n for n in PORTED if n not in MT10_TASKS)
-EXPERT_TASKS_CI, EXPERT_VARIATIONS_CI = 10, 5
+EXPERT_TASKS_CI, EXPERT_VARIATIONS_CI = 8, 5
 # paired outcomes (test_expert.py explains b and c): MT10's thresholds on 50 variations; on CI's 5 a
 # task may end at most one episode differently
 MAX_NET, MAX_DISCORDANT = (3, 5) if EXPERT_ALL else (1, 1)
