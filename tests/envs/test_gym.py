@@ -152,6 +152,21 @@ def test_make_vec():
     envs.close()
 
 
+def test_make_vec_mt50():
+    from mtlevy.envs import MT50Vector
+    from mtlevy.tasks import MT50_TASKS
+
+    with pytest.raises(ValueError, match="num_envs: 10 worlds do not split over the 50 tasks of MT50"):
+        gym.make_vec("mtlevy/MT50-v0", num_envs=10)
+    envs = gym.make_vec("mtlevy/MT50-v0", num_envs=1, envs_per_task={"hammer-v3": 1}, max_episode_steps=5)
+    assert isinstance(envs, MT50Vector) and envs.spec.id == "mtlevy/MT50-v0"
+    assert envs.task_names == MT50_TASKS and envs.task.tolist() == [MT50_TASKS.index("hammer")]
+    obs, info = envs.reset(seed=0)
+    # hammer observes two objects (the hammer and the nail): the second's slots are filled
+    assert obs.shape == (1, 39) and np.abs(np.asarray(obs)[0, 11:18]).sum() > 0
+    envs.close()
+
+
 @pytest.mark.skipif(ctypes.util.find_library("OSMesa") is None, reason="needs Debian's libosmesa6")
 def test_render_rgb_array(tmp_path):
     script = textwrap.dedent(
