@@ -204,7 +204,7 @@ class MetaWorldEnv:
         njmax: int = 256,
         world_ids=None,
     ):
-        counts = self._parse_counts(envs_per_task)
+        counts = self._count_worlds(envs_per_task)
         if reward not in ("dense", "sparse"):
             raise ValueError(f"reward must be 'dense' or 'sparse', got {reward!r}")
         if not isinstance(horizon, int | np.integer) or not 1 <= horizon <= MAX_HORIZON:
@@ -299,9 +299,6 @@ class MetaWorldEnv:
                 )
             out[name] = arr
         return out
-
-    def _parse_counts(self, envs_per_task) -> list[int]:
-        return self._count_worlds(envs_per_task)
 
     @classmethod
     def _count_worlds(cls, envs_per_task) -> list[int]:

@@ -11,7 +11,7 @@ def prepare(ctx, vec):
     obj_init, target = vec[:3], vec[3:6]
     ctx.set_obj_xyz(obj_init)
     # the in-place margin is measured from the hand's *nominal* start, not the reached one
-    margin = np.linalg.norm(np.asarray(SPEC.hand_init) - target)
+    margin = np.linalg.norm(np.asarray(ctx.spec.hand_init) - target)
     return {"target": target, "obj_init": obj_init, "extra": [margin]}
 
 

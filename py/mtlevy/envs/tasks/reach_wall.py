@@ -1,32 +1,7 @@
 """reach-wall-v3: move the tool centre point to a goal in the air behind a wall."""
 
-import numpy as np
-import warp as wp
-
-from ..types import AUX_TCP, CST_EXTRA, CST_TARGET, TaskSpec
-from ..wpmath import row3, tol_long_tail
-
-
-def prepare(ctx, vec):
-    obj_init, target = vec[:3], vec[3:6]
-    ctx.set_obj_xyz(obj_init)
-    # the in-place margin is measured from the hand's *nominal* start, not the reached one
-    margin = np.linalg.norm(np.asarray(SPEC.hand_init) - target)
-    return {"target": target, "obj_init": obj_init, "extra": [margin]}
-
-
-@wp.func
-def reward(
-    i: int, obs: wp.array2d[float], act: wp.array2d[float], aux: wp.array2d[float], cst: wp.array2d[float]
-) -> wp.vec4:
-    tcp = row3(aux, i, AUX_TCP)
-    tcp_to_target = wp.length(tcp - row3(cst, i, CST_TARGET))
-    in_place = tol_long_tail(tcp_to_target, 0.0, 0.05, cst[i, CST_EXTRA])
-    obj = row3(obs, i, 4)
-    return wp.vec4(
-        10.0 * in_place, wp.where(tcp_to_target <= 0.05, 1.0, 0.0), wp.length(obj - tcp), tcp_to_target
-    )
-
+from ..types import TaskSpec
+from .reach import prepare, reward  # Meta-World's reach-wall resets and rewards as reach does
 
 SPEC = TaskSpec(
     name="reach-wall",
