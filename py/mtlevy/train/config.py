@@ -552,19 +552,24 @@ PRESETS = {
         eval_episodes=10,
     ),
     # The README's main job (`./dev train`): MT-Lévy against multi-head SAC on MT10 on the CPU (C MuJoCo),
-    # sized for 2 cores: an update at the paper's sizes (3 x 400, batch 1280) costs ~0.5 s there, so the
-    # nets are 2 x 256 with 64 rows per task (~1/20 of its multiply-adds), 4 envs per task keep the
-    # simulation at about half of a vector step, 2 updates per vector step (1 per 20 env steps) and
-    # 3-step targets make the most of the updates the CPU affords; 200k env steps per run take ~10 min idle
-    # (README, Quick start: measured time and what it learns).
+    # sized for 2 cores, where the learner costs ~4/5 of a vector step: an update at the paper's sizes
+    # (3 x 400, batch 1280) costs ~0.5 s there, so the nets are 2 x 256 with 32 rows per task; 2 updates per
+    # vector step of 4 envs per task, 3-step targets and gamma 0.97 (FastTD3's MT10 value) make the most of
+    # the updates the CPU affords; a LayerNorm in the critics' trunk (FastSAC's) keeps them stable at
+    # learning rate 1e-3. Measured against the paper's sizes at this cost (README, Quick start: time and
+    # what it learns): 260k env steps per run take ~14 min on an idle 2-core machine.
     "quick": TrainConfig(
         method=("mhsac", "mt-levy"),
-        steps=200_000,
+        steps=260_000,
         envs_per_task=4,
         hidden=(256, 256),
-        batch_size=640,
+        batch_size=320,
         updates_per_step=2,
         n_step=3,
+        gamma=0.97,
+        actor_lr=1e-3,
+        critic_lr=1e-3,
+        critic_layer_norm=True,
         warmup_steps=50,
         eval_every=40_000,
         eval_episodes=4,
