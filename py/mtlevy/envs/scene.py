@@ -13,6 +13,7 @@ import copy
 import hashlib
 import os
 import tempfile
+import threading
 import zipfile
 from dataclasses import dataclass
 from functools import cache
@@ -280,6 +281,12 @@ def _inputs_digest() -> bytes:
     return h.digest()
 
 
+# np.load parses each array's header with ast.literal_eval, and CPython 3.11's compiler is not safe to
+# enter from several threads at once (SystemError: AST constructor recursion depth mismatch), so the
+# tables, built one task per thread, are read back one at a time.
+_READ_LOCK = threading.Lock()
+
+
 def stored_reset_table(spec: TaskSpec, vecs: np.ndarray) -> ResetTable:
     """``build_reset_table(spec, vecs)``, read from the cache folder when an earlier process built
     it from the same inputs (an MT50 job's tables take ~20 s to build on 2 cores), else built and
@@ -291,7 +298,7 @@ def stored_reset_table(spec: TaskSpec, vecs: np.ndarray) -> ResetTable:
     key = hashlib.sha256(_inputs_digest() + spec.name.encode() + str(vecs.shape).encode() + vecs.tobytes())
     path = folder / "reset_tables" / f"{spec.name}-{key.hexdigest()[:32]}.npz"
     try:
-        with np.load(path, allow_pickle=False) as z:
+        with _READ_LOCK, np.load(path, allow_pickle=False) as z:
             table = ResetTable(**{f: z[f] for f in ResetTable.__dataclass_fields__})
         if np.array_equal(table.vecs, vecs):  # not another table under this key
             return table
