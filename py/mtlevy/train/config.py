@@ -555,9 +555,9 @@ PRESETS = {
     # sized for 2 cores, where the learner costs ~4/5 of a vector step: an update at the paper's sizes
     # (3 x 400, batch 1280) costs ~0.5 s there, so the nets are 2 x 256 with 32 rows per task; 2 updates per
     # vector step of 4 envs per task, 3-step targets and gamma 0.97 (FastTD3's MT10 value) make the most of
-    # the updates the CPU affords; a LayerNorm in the critics' trunk (FastSAC's) keeps them stable at
-    # learning rate 1e-3. Measured against the paper's sizes at this cost (README, Quick start: time and
-    # what it learns): 260k env steps per run take ~14 min on an idle 2-core machine.
+    # the updates the CPU affords, with learning rate 1e-3 and a LayerNorm in the critics' trunk (FastSAC's).
+    # The runs that chose these: docs/training.md, "The CPU job"; time and what it learns: README, Quick
+    # start (260k env steps per run, ~14 min on an idle 2-core machine).
     "quick": TrainConfig(
         method=("mhsac", "mt-levy"),
         steps=260_000,
